@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pyproj
 
-__all__ = ["CellsInPolygon", "MetricFrame", "cells_touching"]
+__all__ = ["CellsInPolygon", "MetricFrame", "cells_touching", "quad_areas"]
 
 
 @dataclass(frozen=True)
@@ -95,6 +95,79 @@ def _boundary_points(polygon: Any, frame: MetricFrame, n: int = 64) -> tuple[Any
     return frame.to_lonlat.transform(x, y)
 
 
+def quad_areas(ring: np.ndarray) -> np.ndarray:
+    """Areas of quadrilaterals, as GEOS computes a polygon's area (the same bits) [m²].
+
+    GEOS's ``Area::ofRingSigned`` (shoelace with the x coordinates taken relative to the first
+    vertex, summed in ring order, halved): for the closed ring p0 p1 p2 p3 p0,
+    ``|((x1 - x0)(y0 - y2) + (x2 - x0)(y1 - y3) + (x3 - x0)(y2 - y0)) / 2|``, the three terms
+    added left to right as GEOS adds them. ``shapely.area(shapely.polygons(ring))`` without
+    building the polygons.
+
+    Parameters
+    ----------
+    ring : ndarray, shape (n, 4, 2)
+        The corners of each quadrilateral in ring order [m].
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The areas [m²].
+    """
+    x, y = ring[..., 0], ring[..., 1]
+    x0 = x[:, 0]
+    total = (x[:, 1] - x0) * (y[:, 0] - y[:, 2])
+    total = total + (x[:, 2] - x0) * (y[:, 1] - y[:, 3])
+    total = total + (x[:, 3] - x0) * (y[:, 2] - y[:, 0])
+    return np.abs(total / 2.0)
+
+
+def _near_boundary(
+    population: Any,
+    polygon: Any,
+    frame: MetricFrame,
+    ex: np.ndarray,
+    ey: np.ndarray,
+    r0: int,
+    c0: int,
+) -> np.ndarray | None:
+    """The window's cells that the polygon's boundary may cross (shape (h, w), bool).
+
+    The boundary (every ring) is cut into pieces at most a quarter of the shortest cell edge
+    long; each piece's end point, in raster pixels, marks its cell and the 8 around it. A piece
+    that crosses a cell lies within an eighth of a cell edge of one of its end points, so every
+    cell the boundary crosses is marked (and some that it does not: they are intersected
+    exactly, like the crossed ones). None when a point has no pixel coordinates (then every
+    cell is intersected).
+    """
+    import shapely
+
+    edge = min(
+        float(np.min(np.hypot(np.diff(ex, axis=1), np.diff(ey, axis=1)))),
+        float(np.min(np.hypot(np.diff(ex, axis=0), np.diff(ey, axis=0)))),
+    )
+    if not edge > 0.0:
+        return None
+    points = shapely.get_coordinates(shapely.segmentize(polygon, 0.25 * edge))
+    lon, lat = frame.to_lonlat.transform(points[:, 0], points[:, 1])
+    cols, rows = population.lonlat_to_pixel(np.asarray(lon), np.asarray(lat))
+    if not (np.isfinite(cols).all() and np.isfinite(rows).all()):
+        return None
+    h, w = ex.shape[0] - 1, ex.shape[1] - 1
+    # cells -1..w (-1..h) of the window, offset by one; points beyond it land on that ring
+    c = np.clip(np.floor(cols) - c0, -1, w).astype(np.intp) + 1
+    r = np.clip(np.floor(rows) - r0, -1, h).astype(np.intp) + 1
+    hit = np.zeros((h + 2, w + 2), dtype=bool)
+    hit[r, c] = True
+    near = np.zeros((h + 2, w + 2), dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            near[max(dr, 0) : h + 2 + min(dr, 0), max(dc, 0) : w + 2 + min(dc, 0)] |= hit[
+                max(-dr, 0) : h + 2 + min(-dr, 0), max(-dc, 0) : w + 2 + min(-dc, 0)
+            ]
+    return near[1:-1, 1:-1]
+
+
 def cells_touching(
     population: Any, polygon: Any, frame: MetricFrame, pad: int = 1
 ) -> CellsInPolygon:
@@ -102,8 +175,11 @@ def cells_touching(
 
     Each cell is the quadrilateral of its four corners mapped into the metric frame (exact for a
     projected raster in that frame, and to well under a metre for a geographic raster's cells).
-    Cells wholly inside the polygon have fraction 1 without an intersection; only cells on its
-    boundary are intersected.
+    Only the cells that the polygon's boundary may cross (:func:`_near_boundary`), or whose
+    corners lie on both sides of it, are built as polygons and tested and intersected with
+    shapely; each other cell lies wholly on one side, which its corners tell (inside: fraction
+    1, outside: 0), and its area is :func:`quad_areas`. The result is the same, bit for bit, as
+    testing and intersecting every cell (tests/unit/sora/test_sora_cells.py).
 
     Parameters
     ----------
@@ -152,16 +228,26 @@ def cells_touching(
         ],
         axis=2,
     ).reshape(h * w, 4, 2)
-    cells = shapely.polygons(ring)
-    frame_area = shapely.area(cells)
+    frame_area = quad_areas(ring)
     shapely.prepare(polygon)
+    fraction = np.zeros(h * w)
+    near = _near_boundary(population, polygon, frame, ex, ey, r0, c0)
+    if near is None:
+        tested = np.arange(h * w)
+    else:
+        corner = shapely.contains_xy(polygon, ex, ey)  # strictly inside
+        corners = corner[:-1, :-1].astype(np.int8) + corner[:-1, 1:] + corner[1:, 1:]
+        corners += corner[1:, :-1]
+        fraction[(corners == 4).ravel()] = 1.0  # the cells not tested below keep it
+        tested = np.flatnonzero((near | ((corners > 0) & (corners < 4))).ravel())
+    cells = shapely.polygons(ring[tested])
     inside = shapely.contains_properly(polygon, cells)
     touching = shapely.intersects(polygon, cells)
-    fraction = inside.astype(float)
-    edge = np.flatnonzero(touching & ~inside)
-    if edge.size:
+    fraction[tested] = inside
+    edge = ~inside & touching
+    if edge.any():
         part = shapely.area(shapely.intersection(polygon, cells[edge]))
-        fraction[edge] = np.clip(part / frame_area[edge], 0.0, 1.0)
+        fraction[tested[edge]] = np.clip(part / frame_area[tested[edge]], 0.0, 1.0)
     return CellsInPolygon(
         row_off=r0,
         col_off=c0,
