@@ -26,7 +26,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
@@ -146,9 +146,9 @@ def read_text(path: str | Path, *, what: str) -> str:
 # ---------------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class CsvRow:
-    """One data row of a CSV file.
+class CsvRow(NamedTuple):
+    """One data row of a CSV file (a named tuple: immutable, and ≈ 4x cheaper to make than a
+    frozen dataclass, which counts for an hourly wind file's 8760 rows).
 
     Parameters
     ----------
