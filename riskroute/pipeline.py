@@ -27,14 +27,6 @@ from riskroute import wind as wind_models
 from riskroute.config import Config
 from riskroute.distributions import Normal
 from riskroute.errors import InputError, ParameterError, parameters_as_config_keys
-from riskroute.harm import (
-    DalamagkidisFatality,
-    FixedCriticalArea,
-    FixedFatality,
-    HarmModel,
-    JarusCriticalArea,
-    LethalArea,
-)
 from riskroute.population import PopulationRaster, PopulationValueError
 from riskroute.population.coverage import people_near_route, total_people
 from riskroute.route import RouteSamples, Waypoints, check_geofence, read_route, sample_route
@@ -43,6 +35,7 @@ from riskroute.route.readers import LogGapError, PathChoiceError
 if TYPE_CHECKING:  # the engine (riskroute.engine, riskroute.descent) imports numba: only on use
     from riskroute.aircraft import AircraftSpec
     from riskroute.engine import DescentSetup, NonFiniteTablesError, RiskProblem, RiskResult
+    from riskroute.harm import HarmModel  # on use: `check --validate-only` does not need it
 
 #: arguments of :meth:`riskroute.population.PopulationRaster.open` -> config keys
 POPULATION_KEYS = {
@@ -626,6 +619,15 @@ def wind_model_from_config(config: Config) -> tuple[Any, Callable[[np.ndarray], 
 
 def harm_model_from_config(config: Config) -> HarmModel:
     """Critical area and fatality models of the config."""
+    from riskroute.harm import (
+        DalamagkidisFatality,
+        FixedCriticalArea,
+        FixedFatality,
+        HarmModel,
+        JarusCriticalArea,
+        LethalArea,
+    )
+
     area_cfg = config.harm.critical_area
     if area_cfg.model == "jarus":
         area: Any = JarusCriticalArea(g=config.descent.gravity_mps2)

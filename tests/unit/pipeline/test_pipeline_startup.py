@@ -1,7 +1,8 @@
 """The start-up paths import only what they use (docs/benchmarks.md, "Start-up").
 
 * Reading and validating configs (``riskroute check --validate-only``) imports neither the
-  engine nor numba nor scipy.special.
+  engine nor numba nor scipy.special, nor the harm and SORA models (nothing is computed);
+  the original five configs (no geofence) not shapely either.
 * The engine imports numba only for problems large enough to need its compiled loops: the
   bundled configs run without it, and without scipy.special (riskroute._cephes).
 """
@@ -22,7 +23,8 @@ CLI = (
     "    main()\n"
     "except SystemExit as exc:\n"
     "    code = exc.code\n"
-    "heavy = ('numba', 'riskroute.engine', 'scipy.special', 'scipy.stats')\n"
+    "heavy = ('numba', 'riskroute.engine', 'scipy.special', 'scipy.stats', 'riskroute.harm',\n"
+    "         'riskroute.sora', 'shapely')\n"
     "print(code, *(name in sys.modules for name in heavy), file=sys.stderr)\n"
 )
 
@@ -50,10 +52,20 @@ def test_importing_the_engine_does_not_import_numba() -> None:
 def test_validate_only_imports_no_engine_no_numba_no_scipy_special() -> None:
     configs = sorted(str(p.relative_to(REPO)) for p in (REPO / "configs").glob("*.yaml"))
     args = ["check", "--validate-only", "--quiet", *configs]
-    assert imported(CLI.format(args=args)) == ["0", "False", "False", "False", "False"]
+    # shapely: the configs with a geofence test it
+    expect = ["0", "False", "False", "False", "False", "False", "False", "True"]
+    assert imported(CLI.format(args=args)) == expect
+
+
+def test_validate_only_on_the_five_original_configs_imports_no_shapely() -> None:
+    five = ["bronx", "brooklyn", "central_park", "queens_survey", "staten_island"]
+    args = ["check", "--validate-only", "--quiet", *(f"configs/{name}.yaml" for name in five)]
+    expect = ["0", "False", "False", "False", "False", "False", "False", "False"]
+    assert imported(CLI.format(args=args)) == expect
 
 
 def test_a_bundled_run_does_not_import_numba(tmp_path) -> None:
     args = ["run", "configs/brooklyn.yaml", "--quiet", "--out", str(tmp_path / "out")]
     # nor scipy.special (riskroute._cephes ports ndtri/ndtr) nor scipy.ndimage (which imports it)
-    assert imported(CLI.format(args=args)) == ["0", "False", "True", "False", "False"]
+    expect = ["0", "False", "True", "False", "False", "True", "True", "True"]
+    assert imported(CLI.format(args=args)) == expect
