@@ -10,7 +10,8 @@ same run, interleaved, best of N (and the median, for the spread), as wall time 
     python benchmarks/bench_startup.py --no-bytecode   # compile riskroute from source each run
 
 Targets (issue 9): ``riskroute run configs/brooklyn.yaml`` within 2.0x of the floor,
-``riskroute check --validate-only configs/*.yaml`` within 1.5x.
+``riskroute check --validate-only`` on the five configs (bronx, brooklyn, central_park,
+queens_survey, staten_island) within 1.5x; ``configs/*.yaml`` (all bundled configs) is timed too.
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 CONFIGS = sorted(str(p.relative_to(REPO)) for p in (REPO / "configs").glob("*.yaml"))
+#: the five configs that issue 9's check target names (the bundled set when it was written)
+FIVE = [
+    f"configs/{name}.yaml"
+    for name in ("bronx", "brooklyn", "central_park", "queens_survey", "staten_island")
+]
 
 
 def commands(out_dir: str) -> dict[str, list[str]]:
@@ -38,6 +44,12 @@ def commands(out_dir: str) -> dict[str, list[str]]:
             "import numpy, rasterio, pyproj",
         ],
         "riskroute --help": [*riskroute, "--help"],
+        "riskroute check --validate-only (the five configs of issue 9)": [
+            *riskroute,
+            "check",
+            "--validate-only",
+            *FIVE,
+        ],
         f"riskroute check --validate-only configs/*.yaml ({len(CONFIGS)})": [
             *riskroute,
             "check",
