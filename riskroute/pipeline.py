@@ -1178,12 +1178,16 @@ def map_config(
     progress: Callable[[int, int], None] | None = None,
     method: str = "auto",
     tile_cells: int | None = None,
+    tile_dir: Path | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
+    in_memory: bool = False,
 ) -> MapOutcome:
     """Compute the risk map of the config's ``map`` section (docs/model.md §9), in tiles of
-    ``tile_cells`` (default ``map.tile_cells``) on ``scheduler`` when given (§18)."""
-    from riskroute.config.limits import MAP_MAX_CELLS
+    ``tile_cells`` (default ``map.tile_cells``) written into ``tile_dir`` on ``scheduler`` when
+    given (§18); ``in_memory`` computes it in one block whatever ``map.tile_cells`` says (the
+    planner needs every value at hand)."""
+    from riskroute.config.limits import MAP_MAX_CELLS, MAP_MAX_CELLS_TILED
     from riskroute.engine import NonFiniteTablesError
     from riskroute.engine.maps import MapProblem, compute_risk_map
 
@@ -1217,6 +1221,7 @@ def map_config(
             exclude=exclude,
             extra_modes=extra_modes,
             max_cells=MAP_MAX_CELLS,
+            max_cells_tiled=MAP_MAX_CELLS_TILED,
             method=method,  # type: ignore[arg-type]
         )
         try:
@@ -1227,7 +1232,12 @@ def map_config(
                 risk_map = compute_risk_map(
                     problem,
                     progress=progress,
-                    tile_cells=tile_cells if tile_cells is not None else section.tile_cells,
+                    tile_cells=None
+                    if in_memory
+                    else tile_cells
+                    if tile_cells is not None
+                    else section.tile_cells,
+                    tile_dir=tile_dir,
                     scheduler=scheduler,
                     workers=workers,
                 )

@@ -147,8 +147,11 @@ def run_tasks(
         ]
         index = {future.key: i for i, future in enumerate(futures)}
         results: list[Any] = [None] * total
-        for done, future in enumerate(as_completed(futures), start=1):
+        pending = as_completed(futures)
+        del futures  # a result leaves the workers' memory once it is gathered (released)
+        for done, future in enumerate(pending, start=1):
             results[index[future.key]] = future.result()
+            future.release()
             if progress is not None:
                 progress(done, total)
         return results

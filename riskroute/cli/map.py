@@ -39,6 +39,14 @@ DEFAULT_TILE_CELLS = 512
     "its own window of the population raster with a halo of the footprint radius (the same "
     "map; memory per worker bounded by the tile) [default: map.tile_cells, else one block].",
 )
+@click.option(
+    "--layout",
+    type=click.Choice(["auto", "cog", "tiles"]),
+    default=None,
+    help="How risk_map is written: cog (one Cloud-Optimised GeoTIFF risk_map.tif), tiles "
+    "(risk_map.vrt mosaic of one GeoTIFF per tile in risk_map_tiles/, for areas too large for "
+    "one file) or auto (cog up to 2 GiB of uncompressed bands) [default: map.layout, auto].",
+)
 @scheduler_option
 @workers_option
 @set_option
@@ -50,6 +58,7 @@ def command(
     config_file: Path,
     out_dir: Path | None,
     tile_size: int | None,
+    layout: str | None,
     scheduler: str | None,
     workers: int | None,
     overrides: tuple[str, ...],
@@ -72,33 +81,49 @@ def command(
       riskroute map configs/brooklyn_map.yaml --set map.resolution_m=50 --out /tmp/map
       riskroute map configs/brooklyn_map.yaml --json --quiet | jq .maximum
       riskroute map configs/brooklyn_map.yaml --tile-size 256 --scheduler local:2
+      riskroute map configs/brooklyn_map.yaml --layout tiles --out /tmp/map_tiles
 
-    With --tile-size (or map.tile_cells) the tiles run on --scheduler (default: threads) and
-    the map equals the untiled one; on a cluster every worker reads the population raster by
-    its path, so it must be on storage all workers share.
+    With --tile-size (or map.tile_cells) every tile is a Dask task on --scheduler (default:
+    threads) that reads its window of the population raster and writes its own GeoTIFF; the
+    map equals the untiled one and no process holds the whole map. --layout tiles keeps those
+    GeoTIFFs (risk_map_tiles/) with a VRT mosaic risk_map.vrt instead of one risk_map.tif. On
+    a cluster every worker reads the population raster and writes its tile by path, so the
+    raster and the output folder must be on storage all workers share.
     """
     from riskroute.cli.progress import progress_reporter
     from riskroute.cli.run import _display_path
     from riskroute.config import load_config
     from riskroute.errors import parameters_as_config_keys
-    from riskroute.outputs.risk_map import map_summary_dict, write_map_outputs
+    from riskroute.outputs.risk_map import TILES_DIR, write_map_outputs
+    from riskroute.outputs.staging import staging_folder
     from riskroute.pipeline import map_config
 
     config = load_config(config_file, overrides)
     output_dir, where = checked_output_dir(out_dir, config.output_dir, config.path)
-    configured = config.map is not None and config.map.tile_cells is not None
-    if tile_size is None and not configured and (scheduler is not None or workers is not None):
-        tile_size = DEFAULT_TILE_CELLS  # a scheduler means tiles
+    section = config.map
+    configured = section is not None and section.tile_cells is not None
+    layout = layout or (section.layout if section is not None else "auto")
+    wants_tiles = scheduler is not None or workers is not None or layout == "tiles"
+    if tile_size is None and not configured and wants_tiles:
+        tile_size = DEFAULT_TILE_CELLS  # a scheduler, or a tiled layout, means tiles
     tiled = tile_size is not None or configured
-    with progress_reporter(
-        enabled=not quiet, description="tiles" if tiled else "headings"
-    ) as progress:
-        outcome = map_config(
-            config, progress=progress, tile_cells=tile_size, scheduler=scheduler, workers=workers
-        )
-    with parameters_as_config_keys({"directory": where}, config.path):
-        written = write_map_outputs(outcome, output_dir)
-    summary = map_summary_dict(outcome)
+    with (
+        parameters_as_config_keys({"directory": where, "layout": "--layout"}, config.path),
+        staging_folder(output_dir) as staging,
+    ):
+        with progress_reporter(
+            enabled=not quiet, description="tiles" if tiled else "headings"
+        ) as progress:
+            outcome = map_config(
+                config,
+                progress=progress,
+                tile_cells=tile_size,
+                tile_dir=staging / TILES_DIR,
+                scheduler=scheduler,
+                workers=workers,
+            )
+        written = write_map_outputs(outcome, output_dir, layout=layout, staging=staging)
+    summary = json.loads((output_dir / "map_summary.json").read_text(encoding="utf-8"))
     if as_json:
         click.echo(json.dumps(summary, indent=2))
     if not quiet and not as_json:

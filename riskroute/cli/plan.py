@@ -99,7 +99,7 @@ def command(
     config = load_config(config_file, overrides)
     output_dir, where = checked_output_dir(out_dir, config.output_dir, config.path)
     with progress_reporter(enabled=not quiet, description="map headings") as progress:
-        outcome = map_config(config, progress=progress)
+        outcome = map_config(config, progress=progress, in_memory=True)
     map_seconds = time.perf_counter() - clock
     result = plan_on_map(outcome, start, goal, max_length_factor=factor, pareto=int(pareto))
     plan_seconds = time.perf_counter() - clock - map_seconds

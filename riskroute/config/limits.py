@@ -41,6 +41,7 @@ __all__ = [
     "HEADING_CHANGE_STD_DEG",
     "MAP_HEADINGS",
     "MAP_MAX_CELLS",
+    "MAP_MAX_CELLS_TILED",
     "MAP_RESOLUTION_M",
     "MASS_KG",
     "PERSON_HEIGHT_M",
@@ -304,6 +305,8 @@ MAP_HEADINGS = Limit(1, 72)
 #: most cells of a risk map (the area at resolution_m, before the kernel's margin): 16 M cells
 #: of float32 × (2 + headings) bands is ~1.2 GB at 16 headings
 MAP_MAX_CELLS = 16_000_000
+#: in tiles: the parent holds one byte per cell for the area mask (one more with map.exclude)
+MAP_MAX_CELLS_TILED = 200_000_000
 #: --max-length-factor of riskroute plan: a planned route at most this times the straight line
 PLAN_LENGTH_FACTOR = Limit(1.0, 10.0)
 #: --pareto of riskroute plan: routes along the length–risk front

@@ -1039,7 +1039,8 @@ class MapSection(Section):
         **limits.MAP_RESOLUTION_M.field(),
         description=(
             f"Cell size of the map [m], {limits.MAP_RESOLUTION_M.text()}; at most "
-            f"{limits.MAP_MAX_CELLS:,} cells."
+            f"{limits.MAP_MAX_CELLS:,} cells in one block, "
+            f"{limits.MAP_MAX_CELLS_TILED:,} in tiles (map.tile_cells)."
         ),
     )
     altitude_m: float | None = Field(
@@ -1068,8 +1069,20 @@ class MapSection(Section):
         ge=1,
         description=(
             "Compute the map in tiles of at most this many cells a side [cells], each a Dask "
-            "task with a halo of the footprint radius (same map; memory per worker bounded by "
-            "the tile); default: one block. `riskroute map --tile-size` overrides it."
+            "task with a halo of the footprint radius that writes its own GeoTIFF (same map; "
+            "memory per worker bounded by the tile; up to "
+            f"{limits.MAP_MAX_CELLS_TILED:,} cells); default: one block. "
+            "`riskroute map --tile-size` overrides it."
+        ),
+    )
+    layout: Literal["auto", "cog", "tiles"] = Field(
+        default="auto",
+        description=(
+            "How risk_map is written: cog (one Cloud-Optimised GeoTIFF risk_map.tif), tiles "
+            "(risk_map.vrt, a VRT mosaic of one GeoTIFF per tile in risk_map_tiles/, for areas "
+            "too large for one file; implies tiles of map.tile_cells, default 512) or auto (cog "
+            "up to 2 GiB of uncompressed bands, tiles above). `riskroute map --layout` "
+            "overrides it."
         ),
     )
     exclude: PathText | None = Field(

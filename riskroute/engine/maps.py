@@ -23,9 +23,11 @@ non-zero cells and by FFT otherwise (docs/benchmarks.md, "Risk maps", measures t
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -45,17 +47,18 @@ __all__ = [
     "MapGrid",
     "MapKernel",
     "MapProblem",
+    "MapResult",
+    "MapStatistics",
     "ModeImpacts",
     "RiskMap",
     "ballistic_impacts",
+    "band_descriptions",
     "compute_risk_map",
     "correlate",
     "heading_centres_deg",
     "map_grid",
     "map_kernel",
-    "map_tile",
     "resample_population",
-    "tile_windows",
 ]
 
 #: the direct sums are used up to this many non-zero kernel cells per heading, FFT above
@@ -151,7 +154,12 @@ def _utm_for(lon: float, lat: float) -> pyproj.CRS:
 
 
 def map_grid(
-    area: Area, resolution_m: float, max_cells: int, exclude: Area | None = None
+    area: Area,
+    resolution_m: float,
+    max_cells: int,
+    exclude: Area | None = None,
+    *,
+    tiles_hint: int | None = None,
 ) -> tuple[MapGrid, np.ndarray]:
     """The map grid of an area and its excluded cells.
 
@@ -167,6 +175,8 @@ def map_grid(
         Refuse grids with more cells.
     exclude : Area, optional
         Areas a planned route may not enter.
+    tiles_hint : int, optional
+        The limit in tiles [cells], named in the error when larger than ``max_cells``.
 
     Returns
     -------
@@ -202,7 +212,12 @@ def map_grid(
         raise ParameterError(
             f"gives {width:,} × {height:,} = {width * height:,} cells over the area, more than "
             f"the limit of {max_cells:,}; use a coarser resolution (at least "
-            f"{r * math.sqrt(width * height / max_cells):.3g} m) or a smaller area",
+            f"{r * math.sqrt(width * height / max_cells):.3g} m) or a smaller area"
+            + (
+                f", or compute it in tiles (up to {tiles_hint:,} cells)"
+                if tiles_hint is not None and width * height <= tiles_hint
+                else ""
+            ),
             "resolution_m",
         )
     transform = Affine(r, 0.0, x0, 0.0, -r, y1)
@@ -249,6 +264,18 @@ def map_grid(
         ]
     )
     return MapGrid(crs, transform, width, height, r, inside, frame), excluded
+
+
+def band_descriptions(headings_deg: np.ndarray) -> list[str]:
+    """Descriptions of a map's bands: mean, worst, then one per heading bin (eq. 10.1)."""
+    step = 360.0 / headings_deg.size
+    return [
+        "fatalities per flight hour, mean over headings",
+        "fatalities per flight hour, worst heading",
+    ] + [
+        f"fatalities per flight hour, heading {h:g} deg (bin {h - step / 2:g} to {h + step / 2:g})"
+        for h in headings_deg
+    ]
 
 
 def heading_centres_deg(headings: int) -> np.ndarray:
@@ -715,7 +742,9 @@ class MapProblem:
     draws, seed : int
     wind_height_factor : callable, optional
     exclude : Area, optional
-    max_cells : int
+    max_cells, max_cells_tiled : int
+        The largest grid mapped in one block / in tiles [cells] (a tiled map's parent process
+        holds one byte per cell for the area mask, and one for the excluded cells).
     extra_modes : callable, optional
         ``extra_modes(draws) -> list[ModeImpacts]``: further failure modes at the map's speed
         and altitude from the same draws (summed into the kernel with their rates).
@@ -738,49 +767,157 @@ class MapProblem:
     wind_height_factor: Callable[[np.ndarray], np.ndarray] | None = None
     exclude: Area | None = None
     max_cells: int = 16_000_000
+    max_cells_tiled: int = 200_000_000
     extra_modes: Callable[[Draws], list[ModeImpacts]] | None = None
     method: Literal["auto", "direct", "fft"] = "auto"
 
 
-@dataclass
-class RiskMap:
-    """A finished risk map.
+@dataclass(frozen=True)
+class MapStatistics:
+    """What map_summary.json reports of a map, reduced over a block of cells (docs/model.md
+    §18): blocks reduce independently and :meth:`combine` joins them, so a tiled map needs no
+    full-area array for its summary.
+
+    A cell *has a value* when it is in the area and its mean over headings is finite.
+
+    Attributes
+    ----------
+    cells_in_area, cells_with_value : int
+        [count]
+    area_in_m2, area_with_value_m2 : float
+        True area of those cells [m²].
+    area_above_mean_m2, area_above_worst_m2 : float
+        True area of the cells with a value whose mean / worst heading exceeds the target [m²].
+    sum_of_means : float
+        Σ over the cells with a value of the mean over headings, in float64 [1/h].
+    maximum : (value, row, col, heading) or None
+        The largest value of any heading over the cells with a value [1/h], its cell (the first
+        in row-major order of the whole grid on ties) and heading bin (the first on ties).
+    """
+
+    cells_in_area: int
+    cells_with_value: int
+    area_in_m2: float
+    area_with_value_m2: float
+    area_above_mean_m2: float
+    area_above_worst_m2: float
+    sum_of_means: float
+    maximum: tuple[float, int, int, int] | None
+
+    @classmethod
+    def of_block(
+        cls,
+        values: np.ndarray,
+        inside: np.ndarray,
+        area_m2: np.ndarray,
+        target: float,
+        origin: tuple[int, int] = (0, 0),
+    ) -> MapStatistics:
+        """The statistics of one block.
+
+        Parameters
+        ----------
+        values : ndarray, shape (H, rows, cols)
+            [1/h], NaN outside the area.
+        inside : ndarray of bool, shape (rows, cols)
+        area_m2 : ndarray, shape (rows, cols)
+            True cell areas [m²].
+        target : float
+            [1/h]
+        origin : (row, col)
+            The block's first cell in the whole grid.
+        """
+        with np.errstate(all="ignore"):
+            mean = np.mean(values, axis=0)
+            worst = np.max(values, axis=0)
+        valid = inside & np.isfinite(mean)
+        maximum = None
+        if valid.any():
+            cell = int(np.argmax(np.where(valid, worst, -np.inf)))
+            r, c = divmod(cell, values.shape[2])
+            k = int(np.argmax(values[:, r, c]))
+            maximum = (float(values[k, r, c]), origin[0] + r, origin[1] + c, k)
+        return cls(
+            cells_in_area=int(inside.sum()),
+            cells_with_value=int(valid.sum()),
+            area_in_m2=float(area_m2[inside].sum()),
+            area_with_value_m2=float(area_m2[valid].sum()),
+            area_above_mean_m2=float(area_m2[valid & (mean > target)].sum()),
+            area_above_worst_m2=float(area_m2[valid & (worst > target)].sum()),
+            sum_of_means=float(mean[valid].sum(dtype=np.float64)),
+            maximum=maximum,
+        )
+
+    @classmethod
+    def combine(cls, parts: Sequence[MapStatistics]) -> MapStatistics:
+        """The statistics of disjoint blocks together (sums in the order given)."""
+        tops = [p.maximum for p in parts if p.maximum is not None]
+        return cls(
+            cells_in_area=sum(p.cells_in_area for p in parts),
+            cells_with_value=sum(p.cells_with_value for p in parts),
+            area_in_m2=math.fsum(p.area_in_m2 for p in parts),
+            area_with_value_m2=math.fsum(p.area_with_value_m2 for p in parts),
+            area_above_mean_m2=math.fsum(p.area_above_mean_m2 for p in parts),
+            area_above_worst_m2=math.fsum(p.area_above_worst_m2 for p in parts),
+            sum_of_means=math.fsum(p.sum_of_means for p in parts),
+            maximum=min(tops, key=lambda m: (-m[0], m[1], m[2])) if tops else None,
+        )
+
+    def share_above_target(self) -> dict[str, float]:
+        """Share of the area with a value above the target, mean and worst heading [-]."""
+        if self.area_with_value_m2 <= 0:
+            return {"mean_heading": 0.0, "worst_heading": 0.0}
+        return {
+            "mean_heading": self.area_above_mean_m2 / self.area_with_value_m2,
+            "worst_heading": self.area_above_worst_m2 / self.area_with_value_m2,
+        }
+
+    @property
+    def mean_value(self) -> float:
+        """Mean over the cells with a value of the mean over headings [1/h] (0 without any)."""
+        return self.sum_of_means / self.cells_with_value if self.cells_with_value else 0.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapResult:
+    """What every finished risk map has, in memory (:class:`RiskMap`) or in tiles on disk
+    (:class:`riskroute.engine.map_tiles.TiledRiskMap`).
 
     Attributes
     ----------
     grid : MapGrid
-    values : ndarray, shape (H, height, width), float32
-        Fatalities per flight hour for heading bin k [1/h]; NaN outside the area or where the
-        footprint touches nodata.
     kernel : MapKernel
     excluded : ndarray of bool, shape (height, width)
     target_fatalities_per_flight_hour : float
+    statistics : MapStatistics
+    density : ndarray
+        People/m² on a padded window around ``density_origin`` (the whole padded grid for an
+        untiled map) [1/m²], for :meth:`rse_at`.
+    pad : int
+        Kernel radius [cells].
+    modes : list of str
     extras : dict
-        ``method``, ``coverage``, ``timings_s``.
+        ``method``, ``coverage``, ``timings_s`` (and ``tiles``, ``tile_cells``,
+        ``worker_peak_rss_mb`` for a tiled map).
+    density_origin : (row, col)
+        The map cell whose padded window ``density`` starts at.
     """
 
     grid: MapGrid
-    values: np.ndarray
     kernel: MapKernel
     excluded: np.ndarray
     target_fatalities_per_flight_hour: float
+    statistics: MapStatistics
     density: np.ndarray
     pad: int
     modes: list[str]
     extras: dict = field(default_factory=dict)
-    #: (row, col) of the map cell whose padded window ``density`` starts at (a tiled map keeps
-    #: only the window around its maximum)
     density_origin: tuple[int, int] = (0, 0)
 
     @property
-    def mean(self) -> np.ndarray:
-        """Mean over the heading bins [1/h], shape (height, width)."""
-        return self.values.mean(axis=0)
-
-    @property
-    def worst(self) -> np.ndarray:
-        """Worst heading bin [1/h], shape (height, width)."""
-        return self.values.max(axis=0)
+    def headings(self) -> int:
+        """Heading bins [count]."""
+        return int(self.kernel.headings_deg.size)
 
     def rse_at(self, row: int, col: int, heading: int) -> float:
         """Monte Carlo relative standard error of the map value at one cell and heading [-]."""
@@ -795,15 +932,70 @@ class RiskMap:
             return 0.0
         return float(np.nanstd(g, ddof=1) / (mean * math.sqrt(g.size)))
 
+    def mean_worst_rows(self, row0: int, row1: int) -> tuple[np.ndarray, np.ndarray]:
+        """Mean and worst heading of rows ``row0:row1`` [1/h], float32, shape (rows, width)."""
+        raise NotImplementedError
+
+    def tiles_in(self, folder: Path) -> tuple[Any, ...]:
+        """The map as tile GeoTIFFs in ``folder`` (:class:`riskroute.engine.map_tiles.MapTile`,
+        row-major; band 1 mean, band 2 worst, band 3 + k heading bin k), for a VRT mosaic."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True, kw_only=True)
+class RiskMap(MapResult):
+    """A finished risk map in memory.
+
+    Attributes
+    ----------
+    values : ndarray, shape (H, height, width), float32
+        Fatalities per flight hour for heading bin k [1/h]; NaN outside the area or where the
+        footprint touches nodata.
+    """
+
+    values: np.ndarray
+
+    @property
+    def mean(self) -> np.ndarray:
+        """Mean over the heading bins [1/h], shape (height, width)."""
+        return self.values.mean(axis=0)
+
+    @property
+    def worst(self) -> np.ndarray:
+        """Worst heading bin [1/h], shape (height, width)."""
+        return self.values.max(axis=0)
+
+    def mean_worst_rows(self, row0: int, row1: int) -> tuple[np.ndarray, np.ndarray]:
+        block = self.values[:, row0:row1]
+        with np.errstate(all="ignore"):
+            return np.mean(block, axis=0), np.max(block, axis=0)
+
+    def tiles_in(self, folder: Path) -> tuple[Any, ...]:
+        """The whole map as one tile GeoTIFF in ``folder``."""
+        from riskroute.engine.map_tiles import MapTile, tile_name, write_tile_geotiff
+
+        folder.mkdir(parents=True, exist_ok=True)
+        window = (0, 0, self.grid.height, self.grid.width)
+        tile = MapTile(window, folder / tile_name(window))
+        write_tile_geotiff(
+            tile.path,
+            self.values,
+            self.grid.crs.to_wkt(),
+            self.grid.transform,
+            band_descriptions(self.kernel.headings_deg),
+        )
+        return (tile,)
+
 
 def compute_risk_map(
     problem: MapProblem,
     progress: Callable[[int, int], None] | None = None,
     *,
     tile_cells: int | None = None,
+    tile_dir: str | os.PathLike[str] | None = None,
     scheduler: str | None = None,
     workers: int | None = None,
-) -> RiskMap:
+) -> MapResult:
     """The risk map of an area (eqs. 10.1–10.2), whole or in tiles (docs/model.md §18).
 
     Parameters
@@ -815,20 +1007,31 @@ def compute_risk_map(
         Tile side [cells]: the grid is cut into tiles of at most ``tile_cells`` × ``tile_cells``
         cells, each a Dask task (:func:`riskroute.scale.run_tasks`) that resamples only its
         block plus a halo of the kernel radius and correlates it with the shared kernel; the
-        result equals the whole map (the halo holds every cell a footprint reaches). None: one
-        block in this process.
+        result equals the whole map (the halo holds every cell a footprint reaches) and is
+        written by its task as one GeoTIFF into ``tile_dir``. None: one block in this process.
+    tile_dir : path, optional
+        Folder the tile tasks write their GeoTIFFs into (needed with ``tile_cells``; on a
+        cluster, on storage every worker shares).
     scheduler, workers
         Where the tile tasks run (:func:`riskroute.scale.run_tasks`).
+
+    Returns
+    -------
+    RiskMap or riskroute.engine.map_tiles.TiledRiskMap
+        In memory (untiled) or in tiles on disk (tiled).
 
     Raises
     ------
     ParameterError
-        ``resolution_m`` giving more than ``max_cells`` cells.
+        ``resolution_m`` giving more than ``max_cells`` cells (``max_cells_tiled`` in tiles);
+        ``tile_dir`` missing with ``tile_cells``.
     InputError
         The area does not overlap the population raster.
     NonFiniteTablesError
         The descent or harm is not finite (absurd inputs).
     """
+    if tile_cells is not None and tile_dir is None:
+        raise ParameterError("a tiled map is written in tiles: give their folder", "tile_dir")
     timings: dict[str, float] = {}
     clock = time.perf_counter()
 
@@ -838,8 +1041,13 @@ def compute_risk_map(
         timings[stage] = timings.get(stage, 0.0) + now - clock
         clock = now
 
+    tiled = tile_cells is not None
     grid, excluded = map_grid(
-        problem.area, problem.resolution_m, problem.max_cells, problem.exclude
+        problem.area,
+        problem.resolution_m,
+        problem.max_cells_tiled if tiled else problem.max_cells,
+        problem.exclude,
+        tiles_hint=None if tiled else problem.max_cells_tiled,
     )
     lap("grid")
     draws = draw_common_numbers(problem.draws, problem.seed, problem.descent.inputs, problem.wind)
@@ -869,18 +1077,22 @@ def compute_risk_map(
     )
     lap("kernel")
     if tile_cells is not None:
-        return _tiled_map(
+        from riskroute.engine.map_tiles import tiled_map
+
+        assert tile_dir is not None
+        return tiled_map(
             problem,
             grid,
             excluded,
             kernel,
-            modes,
-            timings,
+            [m.name for m in modes],
             lap,
-            tile_cells,
-            scheduler,
-            workers,
-            progress,
+            timings,
+            tile_cells=tile_cells,
+            tile_dir=Path(tile_dir),
+            scheduler=scheduler,
+            workers=workers,
+            progress=progress,
         )
     density, coverage = resample_population(problem.population, grid, kernel.radius)
     lap("population")
@@ -894,190 +1106,18 @@ def compute_risk_map(
             progress(k + 1, problem.headings)
     values[:, ~grid.inside] = np.nan
     lap("correlation")
+    statistics = MapStatistics.of_block(
+        values, grid.inside, grid.cell_area_m2(), problem.target_fatalities_per_flight_hour
+    )
     return RiskMap(
         grid=grid,
         values=values,
         kernel=kernel,
         excluded=excluded,
         target_fatalities_per_flight_hour=problem.target_fatalities_per_flight_hour,
+        statistics=statistics,
         density=density,
         pad=kernel.radius,
         modes=[m.name for m in modes],
         extras={"method": method, "coverage": coverage, "timings_s": timings},
-    )
-
-
-# ------------------------------------------------------------------------------ tiles
-def tile_windows(height: int, width: int, tile_cells: int) -> list[tuple[int, int, int, int]]:
-    """The tiles of a height × width grid: ``(row0, col0, rows, cols)``, row-major [cells].
-
-    Raises
-    ------
-    ParameterError
-        ``tile_cells`` not a whole number ≥ 1.
-    """
-    if isinstance(tile_cells, bool) or not isinstance(tile_cells, int | np.integer):
-        raise ParameterError(f"must be a whole number of cells (got {tile_cells!r})", "tile_cells")
-    if tile_cells < 1:
-        raise ParameterError(f"must be ≥ 1 cell (got {tile_cells})", "tile_cells")
-    n = int(tile_cells)
-    return [
-        (r, c, min(n, height - r), min(n, width - c))
-        for r in range(0, height, n)
-        for c in range(0, width, n)
-    ]
-
-
-def map_tile(
-    population_source: tuple[str, str, str, int],
-    grid_source: tuple[str, tuple[float, ...], int, int, float, list[list[float]]],
-    pad: int,
-    window: tuple[int, int, int, int],
-    kernels: np.ndarray,
-    method: str,
-) -> dict[str, Any]:
-    """One tile of a tiled map (a Dask task; module level, picklable arguments only).
-
-    Opens the population raster itself (by path, so every worker must see the file), resamples
-    the tile's block plus its ``pad`` halo (:func:`resample_population` with ``window``) and
-    correlates it with every heading's kernel.
-
-    Parameters
-    ----------
-    population_source : (path, units, nodata policy, band)
-    grid_source : (CRS WKT, affine transform coefficients, width, height, resolution [m], frame)
-        The whole map grid (its description only: no full-area array).
-    pad : int
-        Halo [cells] = kernel radius.
-    window : (row0, col0, rows, cols)
-        The tile [cells of the whole grid].
-    kernels : ndarray, shape (H, 2 pad + 1, 2 pad + 1)
-        The shared kernel K_θ (eq. 10.2).
-    method : {"direct", "fft"}
-
-    Returns
-    -------
-    dict
-        ``window``; ``values`` (H, rows, cols) float32 [1/h]; ``peak_rss_mb`` (of the worker
-        process so far [MB]); ``density_shape`` (the largest
-        array the task allocated per band, rows + 2 pad by cols + 2 pad); ``covered`` and
-        ``cells``: covered cells and cells of the part of the padded grid this tile owns (its
-        block, plus the outer halo for the tiles on the grid's edge) [count].
-    """
-    path, units, nodata, band = population_source
-    wkt, coefficients, width, height, resolution, frame = grid_source
-    grid = MapGrid(
-        pyproj.CRS.from_wkt(wkt),
-        Affine(*coefficients[:6]),
-        int(width),
-        int(height),
-        float(resolution),
-        np.ones((0, 0), bool),
-        np.asarray(frame, float),
-    )
-    row0, col0, rows, cols = window
-    covered: list[np.ndarray] = []
-    with PopulationRaster.open(path, units=units, nodata=nodata, band=band) as population:
-        density, _ = resample_population(population, grid, pad, window, covered)
-    values = np.empty((kernels.shape[0], rows, cols), dtype=np.float32)
-    for k in range(kernels.shape[0]):
-        values[k] = correlate(density, kernels[k], method)  # type: ignore[arg-type]
-    top = 0 if row0 == 0 else pad
-    bottom = rows + 2 * pad if row0 + rows == height else rows + pad
-    left = 0 if col0 == 0 else pad
-    right = cols + 2 * pad if col0 + cols == width else cols + pad
-    owned = covered[0][top:bottom, left:right]
-    import resource
-
-    return {
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-        "window": window,
-        "values": values,
-        "density_shape": density.shape,
-        "covered": int(owned.sum()),
-        "cells": int(owned.size),
-    }
-
-
-def _tiled_map(
-    problem: MapProblem,
-    grid: MapGrid,
-    excluded: np.ndarray,
-    kernel: MapKernel,
-    modes: list[ModeImpacts],
-    timings: dict[str, float],
-    lap: Callable[[str], None],
-    tile_cells: int,
-    scheduler: str | None,
-    workers: int | None,
-    progress: Callable[[int, int], None] | None,
-) -> RiskMap:
-    """The tiled path of :func:`compute_risk_map` (docs/model.md §18)."""
-    from riskroute.scale import run_tasks
-
-    windows = tile_windows(grid.height, grid.width, tile_cells)
-    method = problem.method
-    if method == "auto":
-        method = "direct" if kernel.nonzero <= DIRECT_MAX_NONZERO else "fft"
-    pop = problem.population
-    population_source = (str(pop.path), pop.units, pop.nodata_policy, int(pop.band))
-    t = grid.transform
-    grid_source = (
-        grid.crs.to_wkt(),
-        (t.a, t.b, t.c, t.d, t.e, t.f),
-        grid.width,
-        grid.height,
-        grid.resolution_m,
-        grid.frame.tolist(),
-    )
-    pad = kernel.radius
-    results = run_tasks(
-        map_tile,
-        [(population_source, grid_source, pad, w, kernel.values, method) for w in windows],
-        scheduler=scheduler,
-        workers=workers,
-        progress=progress,
-    )
-    values = np.empty((problem.headings, grid.height, grid.width), dtype=np.float32)
-    covered = cells = 0
-    for result in results:
-        r0, c0, nr, nc = result["window"]
-        values[:, r0 : r0 + nr, c0 : c0 + nc] = result["values"]
-        covered += result["covered"]
-        cells += result["cells"]
-    values[:, ~grid.inside] = np.nan
-    coverage = covered / cells
-    if coverage == 0.0:
-        raise InputError(
-            "the map area does not overlap the population raster; choose an area on it",
-            file=pop.path,
-        )
-    lap("correlation")
-    # the density around the map's maximum (for its Monte Carlo error), as the whole map has it
-    with np.errstate(all="ignore"):
-        mean = np.mean(values, axis=0)
-        worst = np.max(values, axis=0)
-    valid = grid.inside & np.isfinite(mean)
-    row = col = 0
-    if valid.any():
-        row, col = divmod(int(np.argmax(np.where(valid, worst, -np.inf))), grid.width)
-    density, _ = resample_population(pop, grid, pad, (row, col, 1, 1))
-    return RiskMap(
-        grid=grid,
-        values=values,
-        kernel=kernel,
-        excluded=excluded,
-        target_fatalities_per_flight_hour=problem.target_fatalities_per_flight_hour,
-        density=density,
-        pad=pad,
-        modes=[m.name for m in modes],
-        extras={
-            "method": method,
-            "coverage": coverage,
-            "timings_s": timings,
-            "tiles": len(windows),
-            "tile_cells": int(tile_cells),
-            "worker_peak_rss_mb": max(result["peak_rss_mb"] for result in results),
-        },
-        density_origin=(row, col),
     )

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -17,28 +18,29 @@ from riskroute.outputs.summary import round_significant
 
 __all__ = [
     "MAP_FILES",
+    "choose_layout",
     "map_summary_dict",
     "write_map_outputs",
     "write_map_png",
     "write_map_summary",
+    "write_mosaic_vrt",
     "write_risk_cog",
 ]
 
-#: the files ``riskroute map`` writes
+#: the files ``riskroute map`` writes (layout "cog"; "tiles" writes risk_map.vrt and the folder
+#: risk_map_tiles/ instead of risk_map.tif)
 MAP_FILES = ("risk_map.tif", "risk_map.png", "map_summary.json")
 UNITS = "fatalities per flight hour"
-
-
-def band_descriptions(headings_deg: np.ndarray) -> list[str]:
-    """Descriptions of the bands: mean, worst, then one per heading bin."""
-    step = 360.0 / headings_deg.size
-    return [
-        "fatalities per flight hour, mean over headings",
-        "fatalities per flight hour, worst heading",
-    ] + [
-        f"fatalities per flight hour, heading {h:g} deg (bin {h - step / 2:g} to {h + step / 2:g})"
-        for h in headings_deg
-    ]
+COG = "risk_map.tif"
+MOSAIC = "risk_map.vrt"
+TILES_DIR = "risk_map_tiles"
+LAYOUTS = ("auto", "cog", "tiles")
+#: layout "auto" writes one COG up to this many bytes of uncompressed bands, tiles above [bytes]
+SINGLE_FILE_MAX_BYTES = 2 * 1024**3
+#: GDAL's block cache while the COG is assembled from the tiles [MB]
+COG_CACHE_MB = 256
+#: cells read at a time for the quicklook [count]
+QUICKLOOK_STRIP_CELLS = 4_000_000
 
 
 def overview_count(width: int, height: int) -> int:
@@ -46,64 +48,116 @@ def overview_count(width: int, height: int) -> int:
     return max(1, math.ceil(math.log2(max(width, height, 2) / 128.0)))
 
 
-def write_risk_cog(outcome: Any, path: Path) -> None:
-    """risk_map.tif: band 1 the mean over headings, band 2 the worst, band 3 + k heading bin k.
+def choose_layout(layout: str, width: int, height: int, headings: int) -> str:
+    """``"cog"`` or ``"tiles"``: ``"auto"`` is one COG up to :data:`SINGLE_FILE_MAX_BYTES` of
+    uncompressed float32 bands (2 + headings), tiles with a VRT mosaic above.
 
-    A Cloud-Optimised GeoTIFF (GDAL's COG driver: tiled 256 × 256, deflate, overviews by
-    averaging) in the map's UTM CRS; nodata NaN outside the area and where the footprint touches
-    nodata; band descriptions and units set.
+    Raises
+    ------
+    ParameterError
+        ``layout`` not one of :data:`LAYOUTS`.
     """
-    import rasterio
-    import rasterio.shutil
-    from rasterio.io import MemoryFile
+    from riskroute.errors import ParameterError
+
+    if layout not in LAYOUTS:
+        raise ParameterError(f"must be one of {', '.join(LAYOUTS)} (got {layout!r})", "layout")
+    if layout != "auto":
+        return layout
+    size = width * height * (2 + headings) * 4
+    return "tiles" if size > SINGLE_FILE_MAX_BYTES else "cog"
+
+
+def map_tags(outcome: Any) -> dict[str, str]:
+    """The dataset tags of risk_map.tif / risk_map.vrt."""
+    risk_map = outcome.risk_map
+    return {
+        "riskroute_version": outcome.versions["riskroute"],
+        "name": outcome.name,
+        "config_sha256": outcome.config_sha256,
+        "draws": str(risk_map.kernel.draws),
+        "units": UNITS,
+        "headings": str(risk_map.headings),
+        "heading_convention": "bin k centred on k*360/N deg clockwise from north",
+    }
+
+
+def write_mosaic_vrt(outcome: Any, path: Path, tiles: Sequence[Any]) -> None:
+    """A VRT mosaic of the map's tile GeoTIFFs (paths relative to ``path``'s folder): the
+    grid's CRS and transform, one band per map band with its description, unit and NaN
+    nodata, and the dataset tags (:func:`map_tags`). Written atomically."""
+    import os
+    import xml.etree.ElementTree as ET
+
+    from riskroute.engine.maps import band_descriptions
 
     risk_map = outcome.risk_map
     grid = risk_map.grid
-    values = risk_map.values
-    descriptions = band_descriptions(risk_map.kernel.headings_deg)
-    profile = {
-        "driver": "GTiff",
-        "width": grid.width,
-        "height": grid.height,
-        "count": 2 + values.shape[0],
-        "dtype": "float32",
-        "crs": grid.crs.to_wkt(),
-        "transform": grid.transform,
-        "nodata": float("nan"),
-    }
-    with np.errstate(invalid="ignore"), MemoryFile() as memory:
-        with memory.open(**profile) as dst:
-            with np.errstate(all="ignore"):
-                dst.write(np.mean(values, axis=0).astype(np.float32), 1)
-                dst.write(np.max(values, axis=0).astype(np.float32), 2)
-            for k in range(values.shape[0]):
-                dst.write(values[k], 3 + k)
-            for band, text in enumerate(descriptions, start=1):
-                dst.set_band_description(band, text)
-                dst.set_band_unit(band, UNITS)
-            dst.update_tags(
-                riskroute_version=outcome.versions["riskroute"],
-                name=outcome.name,
-                config_sha256=outcome.config_sha256,
-                draws=str(risk_map.kernel.draws),
-                units=UNITS,
-                headings=str(values.shape[0]),
-                heading_convention="bin k centred on k*360/N deg clockwise from north",
+    t = grid.transform
+    root = ET.Element("VRTDataset", rasterXSize=str(grid.width), rasterYSize=str(grid.height))
+    ET.SubElement(root, "SRS", dataAxisToSRSAxisMapping="1,2").text = grid.crs.to_wkt()
+    ET.SubElement(root, "GeoTransform").text = ", ".join(
+        repr(float(v)) for v in (t.c, t.a, t.b, t.f, t.d, t.e)
+    )
+    metadata = ET.SubElement(root, "Metadata")
+    for key, value in map_tags(outcome).items():
+        ET.SubElement(metadata, "MDI", key=key).text = value
+    folder = path.parent
+    sources = [(os.path.relpath(tile.path, folder), tile.window) for tile in tiles]
+    for band, text in enumerate(band_descriptions(risk_map.kernel.headings_deg), start=1):
+        element = ET.SubElement(root, "VRTRasterBand", dataType="Float32", band=str(band))
+        ET.SubElement(element, "Description").text = text
+        ET.SubElement(element, "NoDataValue").text = "nan"
+        ET.SubElement(element, "UnitType").text = UNITS
+        for name, (r0, c0, nr, nc) in sources:
+            source = ET.SubElement(element, "SimpleSource")
+            ET.SubElement(source, "SourceFilename", relativeToVRT="1").text = name
+            ET.SubElement(source, "SourceBand").text = str(band)
+            ET.SubElement(
+                source,
+                "SourceProperties",
+                RasterXSize=str(nc),
+                RasterYSize=str(nr),
+                DataType="Float32",
+                BlockXSize="256",
+                BlockYSize="256",
             )
-        with memory.open() as src:
-            rasterio.shutil.copy(
-                src,
-                path,
-                driver="COG",
-                compress="DEFLATE",
-                level="1",
-                predictor="3",
-                num_threads="ALL_CPUS",
-                blocksize="256",
-                overview_resampling="AVERAGE",
-                overview_count=str(overview_count(grid.width, grid.height)),
-                bigtiff="IF_SAFER",
+            ET.SubElement(source, "SrcRect", xOff="0", yOff="0", xSize=str(nc), ySize=str(nr))
+            ET.SubElement(
+                source, "DstRect", xOff=str(c0), yOff=str(r0), xSize=str(nc), ySize=str(nr)
             )
+    ET.indent(root)
+    part = path.with_name(path.name + ".part")
+    ET.ElementTree(root).write(part, encoding="utf-8", xml_declaration=False)
+    os.replace(part, path)
+
+
+def write_risk_cog(outcome: Any, path: Path, mosaic: Path) -> None:
+    """risk_map.tif from the VRT mosaic of the tiles: band 1 the mean over headings, band 2 the
+    worst, band 3 + k heading bin k.
+
+    A Cloud-Optimised GeoTIFF (GDAL's COG driver: tiled 256 × 256, deflate, overviews by
+    averaging) in the map's UTM CRS; nodata NaN outside the area and where the footprint touches
+    nodata; band descriptions, units and tags from the mosaic. GDAL streams the mosaic through
+    a block cache of :data:`COG_CACHE_MB`, so memory does not grow with the area.
+    """
+    import rasterio
+    import rasterio.shutil
+
+    grid = outcome.risk_map.grid
+    with rasterio.Env(GDAL_CACHEMAX=COG_CACHE_MB):
+        rasterio.shutil.copy(
+            mosaic,
+            path,
+            driver="COG",
+            compress="DEFLATE",
+            level="1",
+            predictor="3",
+            num_threads="ALL_CPUS",
+            blocksize="256",
+            overview_resampling="AVERAGE",
+            overview_count=str(overview_count(grid.width, grid.height)),
+            bigtiff="IF_SAFER",
+        )
 
 
 def write_map_png(outcome: Any, path: Path) -> None:
@@ -118,14 +172,18 @@ def write_map_png(outcome: Any, path: Path) -> None:
     risk_map = outcome.risk_map
     grid = risk_map.grid
     target = risk_map.target_fatalities_per_flight_hour
-    with np.errstate(all="ignore"):
-        mean = np.mean(risk_map.values, axis=0)
-        worst = np.max(risk_map.values, axis=0)
-    # for display: at most ~1000 cells a side (block means; the files keep every cell)
+    # for display: at most ~1000 cells a side (block means; the files keep every cell), read in
+    # strips of whole blocks (a tiled map is never in memory whole)
     step = max(1, math.ceil(max(grid.width, grid.height) / 1000))
-    if step > 1:
-        mean = _block_mean(mean, step)
-        worst = _block_max(worst, step)
+    strip = step * max(1, QUICKLOOK_STRIP_CELLS // (step * grid.width))
+    means, worsts = [], []
+    for row0 in range(0, grid.height, strip):
+        mean, worst = risk_map.mean_worst_rows(row0, min(row0 + strip, grid.height))
+        if step > 1:
+            mean, worst = _block_mean(mean, step), _block_max(worst, step)
+        means.append(mean)
+        worsts.append(worst)
+    mean, worst = np.concatenate(means), np.concatenate(worsts)
     positive = mean[np.isfinite(mean) & (mean > 0)]
     t = grid.transform
     width_km = grid.width * grid.resolution_m / 1000.0
@@ -218,28 +276,19 @@ def _block_max(values: np.ndarray, step: int) -> np.ndarray:
     return np.where(np.isfinite(out), out, np.nan)
 
 
-def map_summary_dict(outcome: Any) -> dict[str, Any]:
-    """What map_summary.json holds (JSON-able)."""
+def map_summary_dict(outcome: Any, layout: str | None = None) -> dict[str, Any]:
+    """What map_summary.json holds (JSON-able); ``layout`` the raster layout written."""
     risk_map = outcome.risk_map
     grid = risk_map.grid
     kernel = risk_map.kernel
     target = risk_map.target_fatalities_per_flight_hour
-    values = risk_map.values
-    with np.errstate(all="ignore"):
-        mean = np.mean(values, axis=0)
-        worst = np.max(values, axis=0)
-    inside = grid.inside
-    area = grid.cell_area_m2()
-    valid = inside & np.isfinite(mean)
-    area_valid = float(area[valid].sum())
+    stats = risk_map.statistics
     maximum: dict[str, Any] | None = None
-    if valid.any():
-        cell = int(np.argmax(np.where(valid, worst, -np.inf)))
-        r, c = divmod(cell, grid.width)
-        k = int(np.argmax(values[:, r, c]))
+    if stats.maximum is not None:
+        value, r, c, k = stats.maximum
         lon, lat = grid.lonlat(np.array([r]), np.array([c]))
         maximum = {
-            "fatalities_per_flight_hour": float(values[k, r, c]),
+            "fatalities_per_flight_hour": value,
             "heading_deg": float(kernel.headings_deg[k]),
             "lon": round(float(lon[0]), 6),
             "lat": round(float(lat[0]), 6),
@@ -247,13 +296,8 @@ def map_summary_dict(outcome: Any) -> dict[str, Any]:
             "col": int(c),
             "monte_carlo_rse": round_significant(risk_map.rse_at(int(r), int(c), int(k)), 3),
         }
-
-    def share(band: np.ndarray) -> float:
-        if area_valid <= 0:
-            return 0.0
-        return float(area[valid & (band > target)].sum() / area_valid)
-
     timings = risk_map.extras.get("timings_s", {})
+    tiles = risk_map.extras.get("tiles")
     return {
         "name": outcome.name,
         "riskroute_version": outcome.versions["riskroute"],
@@ -266,17 +310,17 @@ def map_summary_dict(outcome: Any) -> dict[str, Any]:
         "width": grid.width,
         "height": grid.height,
         "cells": grid.cells,
-        "cells_in_area": int(inside.sum()),
-        "cells_with_value": int(valid.sum()),
-        "area_km2": round(float(area[inside].sum()) / 1e6, 6),
+        "cells_in_area": stats.cells_in_area,
+        "cells_with_value": stats.cells_with_value,
+        "area_km2": round(stats.area_in_m2 / 1e6, 6),
         "altitude_m": outcome.altitude_m,
         "speed_mps": outcome.speed_mps,
         "headings": int(kernel.headings_deg.size),
         "heading_bins_deg": [float(h) for h in kernel.headings_deg],
         "failure_modes": risk_map.modes,
         "target_fatalities_per_flight_hour": target,
-        "share_of_area_above_target": {"mean_heading": share(mean), "worst_heading": share(worst)},
-        "mean_fatalities_per_flight_hour": float(np.nanmean(mean[valid])) if valid.any() else 0.0,
+        "share_of_area_above_target": stats.share_above_target(),
+        "mean_fatalities_per_flight_hour": stats.mean_value,
         "maximum": maximum,
         "kernel": {
             "draws": kernel.draws,
@@ -289,28 +333,67 @@ def map_summary_dict(outcome: Any) -> dict[str, Any]:
         },
         "method": risk_map.extras.get("method"),
         "population_coverage": risk_map.extras.get("coverage"),
+        "raster": {
+            "layout": layout or "cog",
+            "file": MOSAIC if layout == "tiles" else COG,
+            "tiles": tiles,
+            "tile_cells": risk_map.extras.get("tile_cells"),
+        },
         "provenance": outcome.provenance,
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
     }
 
 
-def write_map_summary(outcome: Any, path: Path) -> None:
+def write_map_summary(outcome: Any, path: Path, layout: str | None = None) -> None:
     """map_summary.json."""
-    path.write_text(json.dumps(map_summary_dict(outcome), indent=2) + "\n", encoding="utf-8")
+    text = json.dumps(map_summary_dict(outcome, layout), indent=2) + "\n"
+    path.write_text(text, encoding="utf-8")
 
 
-def write_map_outputs(outcome: Any, directory: Path, *, where: str = "map output") -> list[Path]:
-    """Write risk_map.tif, risk_map.png and map_summary.json atomically into ``directory``."""
+def write_map_outputs(
+    outcome: Any,
+    directory: Path,
+    *,
+    layout: str = "auto",
+    staging: Path | None = None,
+) -> list[Path]:
+    """Write the map's raster, risk_map.png and map_summary.json atomically into ``directory``.
+
+    Parameters
+    ----------
+    layout : {"auto", "cog", "tiles"}
+        ``"cog"``: one Cloud-Optimised GeoTIFF risk_map.tif; ``"tiles"``: risk_map.vrt, a VRT
+        mosaic of one GeoTIFF per tile in risk_map_tiles/ (for areas too large for one file);
+        ``"auto"``: :func:`choose_layout`. The other layout's files left by an earlier map in
+        ``directory`` are removed when the new ones move in (they would describe another map).
+    staging : Path, optional
+        A staging folder of ``directory`` (:func:`~riskroute.outputs.staging.staging_folder`)
+        already holding the tiles in ``staging/risk_map_tiles`` (a tiled map computed there);
+        default: a fresh one.
+
+    Returns
+    -------
+    list of Path
+        The files and folder written, raster first.
+    """
+    from contextlib import nullcontext
+
     from riskroute.outputs.staging import move_into_place, staging_folder
 
-    writers = {
-        "risk_map.tif": write_risk_cog,
-        "risk_map.png": write_map_png,
-        "map_summary.json": write_map_summary,
-    }
-    with staging_folder(Path(directory)) as staging:
-        staged = []
-        for name, writer in writers.items():
-            writer(outcome, staging / name)
-            staged.append(staging / name)
-        return move_into_place(staged, Path(directory))
+    grid = outcome.risk_map.grid
+    chosen = choose_layout(layout, grid.width, grid.height, outcome.risk_map.headings)
+    holder = staging_folder(Path(directory)) if staging is None else nullcontext(staging)
+    with holder as folder:
+        tiles = outcome.risk_map.tiles_in(folder / TILES_DIR)
+        write_mosaic_vrt(outcome, folder / MOSAIC, tiles)
+        if chosen == "cog":
+            write_risk_cog(outcome, folder / COG, folder / MOSAIC)
+            staged = [folder / COG]
+            stale = [MOSAIC, TILES_DIR]
+        else:
+            staged = [folder / MOSAIC, folder / TILES_DIR]
+            stale = [COG]
+        write_map_png(outcome, folder / "risk_map.png")
+        write_map_summary(outcome, folder / "map_summary.json", chosen)
+        staged += [folder / "risk_map.png", folder / "map_summary.json"]
+        return move_into_place(staged, Path(directory), replacing=stale, trash=folder)

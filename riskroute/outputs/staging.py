@@ -127,8 +127,19 @@ def staging_folder(directory: Path) -> Iterator[Path]:
         shutil.rmtree(staging, ignore_errors=True)
 
 
-def move_into_place(staged: Sequence[Path], directory: Path) -> list[Path]:
-    """Create ``directory`` and move every staged file into it, with interrupts held off.
+def move_into_place(
+    staged: Sequence[Path],
+    directory: Path,
+    *,
+    replacing: Sequence[str] = (),
+    trash: Path | None = None,
+) -> list[Path]:
+    """Create ``directory`` and move every staged file (or folder) into it, with interrupts
+    held off.
+
+    A staged folder replaces a folder of its name: the old one is first moved into ``trash``
+    (a staging folder, removed with it). ``replacing`` names further entries of ``directory``
+    that the new files supersede; they are moved into ``trash`` too (needs ``trash``).
 
     Returns the final paths, in the order of ``staged``.
 
@@ -146,6 +157,13 @@ def move_into_place(staged: Sequence[Path], directory: Path) -> list[Path]:
             raise ParameterError(
                 f"cannot create the folder {directory}: {exc.strerror or exc}", "directory"
             ) from None
+        old = [directory / name for name in replacing]
+        old += [directory / p.name for p in staged if p.is_dir() and (directory / p.name).is_dir()]
+        for path in old:
+            if path.is_dir() or path.exists():
+                if trash is None:
+                    raise ValueError("replacing entries needs a trash folder")
+                os.replace(path, Path(trash) / f".replaced-{path.name}")
         for path in staged:
             final = directory / path.name
             os.replace(path, final)
