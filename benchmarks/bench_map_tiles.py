@@ -1,84 +1,219 @@
-"""Benchmark of tiled ``riskroute map`` (docs/benchmarks.md, "Tiled maps").
+"""Benchmark of tiled ``riskroute map`` up to a national map (docs/benchmarks.md, "Tiled maps").
 
 Usage::
 
-    python benchmarks/bench_map_tiles.py            # 5, 10, 20 km squares at 25 m
-    python benchmarks/bench_map_tiles.py --quick    # 5 and 10 km
+    python benchmarks/bench_map_tiles.py                  # 79, 158 and 316 km squares (10⁷ cells)
+    python benchmarks/bench_map_tiles.py --sides 79 158   # smaller areas only
+    python benchmarks/bench_map_tiles.py --no-untiled     # skip the one-block baseline
 
-The Brooklyn map config (configs/brooklyn_map.yaml: Talon, 80 m, 12 m/s, observed wind,
-16 headings) over the bundled 100 m NYC raster, 2,000 draws, squares of growing side centred
-on Brooklyn at 25 m. Each area is mapped untiled in this process (the baseline) and in tiles of
-256 cells on ``local:1`` and ``local:2`` (dask.distributed LocalClusters of 1 and 2 worker
-processes): wall time, and the peak RSS of the worker processes (the largest over the tile
-tasks, read in the task). The tiled map is checked equal to the untiled one. Memory per worker
-must not grow with the area; the untiled process's does.
+The area: squares of growing side at 100 m over make_synthetic's synthetic 100 m population
+field (a 340 × 340 km window of it, benchmarks/_data/pop_national.tif, written on first use);
+a 316 km square is 3,160 × 3,160 ≈ 10⁷ cells = 100,000 km². The flight: the Talon at 80 m and
+18 m/s, the observed Greensboro wind with its power-law height correction, 16 headings, 10,000
+draws (make_synthetic's benchmark config).
+
+Each case runs in a fresh process (imports, cluster start-up and writing included, as a user
+sees it) that computes the map and writes its outputs (risk_map.tif, a Cloud-Optimised GeoTIFF
+assembled from the tiles, or with ``--layout tiles`` the tiles and a VRT mosaic):
+
+* ``untiled``: one block in one process (the baseline);
+* ``threads:2``: tiles of 512 cells on Dask's threaded scheduler, 2 threads in one process;
+* ``local:1`` / ``local:2``: tiles of 512 cells on a ``distributed.LocalCluster`` of 1 / 2
+  worker processes.
+
+It prints the wall time of the computation and of the writing, the ratio against the untiled
+baseline, the peak RSS of the parent process and of the workers (the largest ``ru_maxrss`` a
+tile task saw in its worker process), and checks that every tiled risk_map.tif equals the
+untiled one (all bands, NaN where it is NaN).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
+import json
 import os
-import resource
+import shutil
+import subprocess
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+DATA = HERE / "_data"
+sys.path.insert(0, str(HERE))
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+RASTER = DATA / "pop_national.tif"
+#: the raster's window of make_synthetic's field [cells]: 340 km a side
+COL0 = ROW0 = 1800
+CELLS = 3400
+FOLDER = DATA / "national"
 
-from riskroute.config import load_config  # noqa: E402
-from riskroute.pipeline import map_config  # noqa: E402
+CASE = r"""
+import json, resource, sys, time
+start = time.perf_counter()
+from riskroute.config import load_config
+from riskroute.outputs.risk_map import TILES_DIR, write_map_outputs
+from riskroute.outputs.staging import staging_folder
+from riskroute.pipeline import map_config
+config_path, out, side, tile, scheduler, layout = sys.argv[1:7]
+config = load_config(config_path, [f"map.bbox={sys.argv[7]}"])
+with staging_folder(out) as staging:
+    t0 = time.perf_counter()
+    outcome = map_config(
+        config,
+        tile_cells=None if tile == "0" else int(tile),
+        tile_dir=staging / TILES_DIR,
+        scheduler=None if scheduler == "-" else scheduler,
+        workers=2 if scheduler == "threads" else None,
+    )
+    t1 = time.perf_counter()
+    write_map_outputs(outcome, out, layout=layout, staging=staging)
+    t2 = time.perf_counter()
+print(json.dumps({
+    "cells": outcome.risk_map.grid.cells,
+    "compute_s": t1 - t0,
+    "write_s": t2 - t1,
+    "total_s": t2 - start,
+    "parent_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+    "worker_mb": outcome.risk_map.extras.get("worker_peak_rss_mb"),
+    "tiles": outcome.risk_map.extras.get("tiles"),
+}))
+"""
 
-LON, LAT = -73.96, 40.68  # Brooklyn
+
+def ensure_inputs() -> Path:
+    """The raster, a short route on it and the map config (benchmarks/_data/national/)."""
+    import make_synthetic
+    import numpy as np
+
+    DATA.mkdir(exist_ok=True)
+    if not RASTER.is_file():
+        make_synthetic.write_raster(RASTER, COL0, ROW0, CELLS)
+    FOLDER.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(7)
+    route = make_synthetic._random_route(rng, 20_001.0, COL0, ROW0, CELLS, 150_000.0)
+    route = make_synthetic._truncate(route, 20_000.0)
+    make_synthetic.write_route_csv(FOLDER / "route.csv", route, "national map route")
+    text = make_synthetic.CONFIG.format(
+        name="benchmark national map",
+        route="route.csv",
+        wind=str(make_synthetic.WIND),
+        raster=str(RASTER),
+        out="out",
+        formats="json",
+    )
+    text += (
+        "map:\n  bbox: [0, 0, 1, 1]\n  resolution_m: 100\n  headings: 16\n"
+        "  altitude_m: 80\n  speed_mps: 18\n"
+    )
+    config = FOLDER / "national.yaml"
+    config.write_text(text)
+    return config
 
 
 def bbox(side_km: float) -> str:
-    dlat = side_km / 2 / 111.2
-    dlon = dlat / math.cos(math.radians(LAT))
-    return f"[{LON - dlon:.5f}, {LAT - dlat:.5f}, {LON + dlon:.5f}, {LAT + dlat:.5f}]"
+    """A square of ``side_km`` centred on the raster, as lon/lat [west, south, east, north]."""
+    import pyproj
+
+    to_ll = pyproj.Transformer.from_crs(32617, 4326, always_xy=True)
+    x0 = make_centre()
+    half = side_km * 500.0
+    # the edges' midpoints: the lon/lat box through them is about the UTM square
+    xs = [x0[0] - half, x0[0], x0[0] + half, x0[0]]
+    ys = [x0[1], x0[1] - half, x0[1], x0[1] + half]
+    lon, lat = to_ll.transform(xs, ys)
+    return f"[{lon[0]:.6f}, {lat[1]:.6f}, {lon[2]:.6f}, {lat[3]:.6f}]"
 
 
-def main() -> None:
+def make_centre() -> tuple[float, float]:
+    import make_synthetic
+
+    half = CELLS * make_synthetic.CELL / 2
+    return (
+        make_synthetic.X0 + COL0 * make_synthetic.CELL + half,
+        make_synthetic.Y0 - ROW0 * make_synthetic.CELL - half,
+    )
+
+
+def run_case(config: Path, out: Path, side: float, tile: int, scheduler: str, layout: str) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(REPO), *filter(None, [env.get("PYTHONPATH")])])
+    args = [sys.executable, "-c", CASE, str(config), str(out), str(side), str(tile)]
+    args += [scheduler, layout, bbox(side)]
+    done = subprocess.run(args, env=env, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"case failed: {' '.join(args[3:])}\n{done.stderr[-3000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def same_raster(a: Path, b: Path) -> bool:
+    """All bands equal, NaN where NaN (band by band: bounded memory)."""
+    import numpy as np
+    import rasterio
+
+    with rasterio.open(a) as x, rasterio.open(b) as y:
+        if (x.count, x.shape, x.transform) != (y.count, y.shape, y.transform):
+            return False
+        for band in range(1, x.count + 1):
+            u, v = x.read(band), y.read(band)
+            if not (
+                np.array_equal(np.isnan(u), np.isnan(v))
+                and np.array_equal(u[~np.isnan(u)], v[~np.isnan(v)])
+            ):
+                return False
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--tile", type=int, default=256)
-    args = parser.parse_args()
-    sides = (5.0, 10.0) if args.quick else (5.0, 10.0, 20.0)
-    print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; tile {args.tile}")
-    print("side_km  cells      untiled_s  local1_s  local2_s  speedup  worker_MB(1)  worker_MB(2)")
-    for side in sides:
-        config = load_config(
-            ROOT / "configs" / "brooklyn_map.yaml",
-            (
-                "simulation.draws=2000",
-                "map.area=null",
-                f"map.bbox={bbox(side)}",
-            ),
-        )
-        t0 = time.perf_counter()
-        whole = map_config(config).risk_map
-        untiled = time.perf_counter() - t0
-        row = [f"{side:7.0f}", f"{whole.grid.cells:9,d}", f"{untiled:9.2f}"]
-        peaks = []
-        times = []
-        for n in (1, 2):
-            t0 = time.perf_counter()
-            tiled = map_config(config, tile_cells=args.tile, scheduler=f"local:{n}").risk_map
-            times.append(time.perf_counter() - t0)
-            peaks.append(tiled.extras["worker_peak_rss_mb"])
-            a, b = whole.values.astype(float), tiled.values.astype(float)
-            assert np.array_equal(np.isnan(a), np.isnan(b)) and np.array_equal(
-                a[np.isfinite(a)], b[np.isfinite(b)]
-            ), "tiled map differs from untiled"
-        row += [f"{times[0]:8.2f}", f"{times[1]:8.2f}", f"{times[0] / times[1]:7.2f}"]
-        row += [f"{peaks[0]:12.0f}", f"{peaks[1]:12.0f}"]
-        print("  ".join(row), flush=True)
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(f"untiled process peak RSS (largest area) {rss:.0f} MB; tiled maps equal untiled")
+    parser.add_argument("--sides", type=float, nargs="+", default=[79.0, 158.0, 316.0])
+    parser.add_argument("--tile", type=int, default=512)
+    parser.add_argument("--no-untiled", action="store_true")
+    parser.add_argument("--cases", nargs="+", default=["threads", "local:1", "local:2"])
+    parser.add_argument("--layout", default="cog", choices=["cog", "tiles"])
+    args = parser.parse_args(argv)
+    config = ensure_inputs()
+    run_case(config, FOLDER / "warm", 20.0, 0, "-", "cog")  # numba's on-disk cache warm
+    print(f"{os.cpu_count()} cores; tiles of {args.tile} cells; layout {args.layout}")
+    header = (
+        f"{'side km':>7} {'cells':>11} {'case':>9} {'compute s':>10} {'write s':>8} "
+        f"{'total s':>8} {'x untiled':>9} {'parent MB':>9} {'worker MB':>9} {'tiles':>5} same"
+    )
+    print(header)
+    ok = True
+    for side in args.sides:
+        base = None
+        plain = FOLDER / f"untiled_{side:g}"
+        cases = ([] if args.no_untiled else ["-"]) + args.cases
+        for scheduler in cases:
+            out = FOLDER / f"{scheduler.replace(':', '')}_{side:g}"
+            shutil.rmtree(out, ignore_errors=True)
+            load = os.getloadavg()[0]
+            tile = 0 if scheduler == "-" else args.tile
+            layout = "cog" if scheduler == "-" else args.layout
+            r = run_case(config, plain if scheduler == "-" else out, side, tile, scheduler, layout)
+            if scheduler == "-":
+                base = r["total_s"]
+            same = "-"
+            if scheduler != "-" and not args.no_untiled:
+                name = "risk_map.tif" if args.layout == "cog" else "risk_map.vrt"
+                same = str(same_raster(plain / "risk_map.tif", out / name))
+                ok &= same == "True"
+            ratio = f"{r['total_s'] / base:9.2f}" if base else f"{'':>9}"
+            worker = f"{r['worker_mb']:9.0f}" if r["worker_mb"] else f"{'':>9}"
+            print(
+                f"{side:7g} {r['cells']:11,d} {scheduler.replace('-', 'untiled'):>9} "
+                f"{r['compute_s']:10.1f} {r['write_s']:8.1f} {r['total_s']:8.1f} {ratio} "
+                f"{r['parent_mb']:9.0f} {worker} {r['tiles'] or '':>5} {same}"
+                f"   (load {load:.1f})",
+                flush=True,
+            )
+            if scheduler != "-":
+                shutil.rmtree(out, ignore_errors=True)  # keep the disk use bounded
+        shutil.rmtree(plain, ignore_errors=True)
+    print("tiled maps equal untiled:", ok)
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -155,7 +155,16 @@ def human_map_summary(summary: dict, written: list[Path], display: Any) -> str:
         f"  kernel               {kernel['draws']} draws, radius {kernel['radius_cells']} cells, "
         f"Monte Carlo RSE {100 * kernel['monte_carlo_rse']:.2g} % ({summary['method']})"
     )
+    raster = summary.get("raster") or {}
+    if raster.get("tiles"):
+        lines.append(
+            f"  tiles                {raster['tiles']} of at most {raster['tile_cells']} × "
+            f"{raster['tile_cells']} cells; raster {raster['file']} (layout {raster['layout']})"
+        )
     if written:
         lines.append(f"  outputs              {display(written[0].parent)}/")
-        lines.append("                       " + ", ".join(p.name for p in written))
+        lines.append(
+            "                       "
+            + ", ".join(p.name + ("/" if p.is_dir() else "") for p in written)
+        )
     return "\n".join(lines)

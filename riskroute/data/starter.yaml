@@ -216,11 +216,12 @@ output:
 #   area: ../sample_routes/brooklyn_area.geojson   # polygon(s): GeoJSON, KML or a .plan geofence
 #   bbox: [-74.025, 40.670, -73.975, 40.710]       # ... or a box [west, south, east, north] [deg]
 #                                   #   (give exactly one of area and bbox)
-#   resolution_m: 25                # cell size [m], in [1, 1000]; at most 16,000,000 cells
+#   resolution_m: 25                # cell size [m], in [1, 1000]; at most 16,000,000 cells (200,000,000 in tiles)
 #   altitude_m: 80                  # height above ground [m] (default route.altitude_m)
 #   speed_mps: 12                   # speed [m/s] (default route.speed_mps)
 #   headings: 16                    # heading bins over 360°, in [1, 72] (default 16)
 #   tile_cells: 512                 # compute in tiles of at most 512 × 512 cells, each a Dask task (same map)
+#   layout: auto                    # cog (one risk_map.tif), tiles (risk_map.vrt + risk_map_tiles/), auto (tiles above 2 GiB)
 #   exclude: ../sample_routes/brooklyn_no_fly.geojson   # areas a planned route may not enter
 
 # --- Uncertainty (riskroute sensitivity; a plain run ignores it) ---------------------------

@@ -144,7 +144,7 @@ def write_risk_cog(outcome: Any, path: Path, mosaic: Path) -> None:
     import rasterio.shutil
 
     grid = outcome.risk_map.grid
-    with rasterio.Env(GDAL_CACHEMAX=COG_CACHE_MB):
+    with rasterio.Env(GDAL_CACHEMAX=COG_CACHE_MB * 1024**2):  # an int is bytes to rasterio
         rasterio.shutil.copy(
             mosaic,
             path,

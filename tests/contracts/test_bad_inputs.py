@@ -1556,6 +1556,18 @@ CASES: list[Case] = [
         command="map",
     ),
     Case(
+        "map-layout-unknown",
+        cfg(map={**MAP, "layout": "zip"}),
+        ("config.yaml", "map.layout", "cog"),
+        command="map",
+    ),
+    Case(
+        "map-too-many-cells-even-in-tiles",
+        cfg(map={"bbox": [-80.0, 35.0, -70.0, 45.0], "resolution_m": 25, "tile_cells": 512}),
+        ("config.yaml", "map.resolution_m", "limit of 200,000,000"),
+        command="map",
+    ),
+    Case(
         "map-area-and-bbox",
         cfg(map={**MAP, "area": "area.geojson"}),
         ("config.yaml", "map.area", "exactly one"),
