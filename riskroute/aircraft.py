@@ -248,7 +248,7 @@ def load_presets(text: str | None = None) -> Mapping[str, AircraftSpec]:
     """
     if text is None:
         text = resources.files("riskroute").joinpath("data/aircraft.yaml").read_text("utf-8")
-    data = yaml.safe_load(text)
+    data = _safe_load(text)
     if not isinstance(data, Mapping) or not isinstance(data.get("aircraft"), Mapping):
         raise ValueError("aircraft presets: expected a top-level 'aircraft:' mapping")
     specs = {
@@ -256,6 +256,19 @@ def load_presets(text: str | None = None) -> Mapping[str, AircraftSpec]:
         for name, fields in data["aircraft"].items()
     }
     return MappingProxyType(specs)
+
+
+def _safe_load(text: str) -> Any:
+    """``yaml.safe_load`` on libyaml's parser when PyYAML has it (≈ 10x faster; the same
+    constructor and resolvers); a text it refuses is read again by the pure-Python loader,
+    whose error is the one raised."""
+    loader = getattr(yaml, "CSafeLoader", None)
+    if loader is not None:
+        try:
+            return yaml.load(text, Loader=loader)
+        except yaml.YAMLError:
+            pass
+    return yaml.safe_load(text)
 
 
 @lru_cache(maxsize=1)

@@ -18,6 +18,8 @@ from riskroute.aircraft import (
 )
 from riskroute.distributions import Normal
 
+from helpers import REPO
+
 
 def make_spec(**changes):
     fields = dict(
@@ -123,3 +125,17 @@ def test_terminal_speed_matches_hand_value():
     c = 0.5 * 1.3 * 0.1 * 0.9
     assert talon.drag_factor_mean() == pytest.approx(c)
     assert talon.terminal_speed_mean() == pytest.approx(math.sqrt(3.75 * 9.82 / c))
+
+
+def test_presets_read_by_libyaml_as_by_the_pure_python_loader():
+    from riskroute.aircraft import _safe_load
+
+    text = (REPO / "riskroute" / "data" / "aircraft.yaml").read_text("utf-8")
+    assert _safe_load(text) == yaml.safe_load(text)
+    # a text libyaml refuses is read again by the pure-Python loader: its error, its marks
+    bad = "aircraft:\n  x: [1, 2\n"
+    with pytest.raises(yaml.YAMLError) as caught:
+        _safe_load(bad)
+    with pytest.raises(yaml.YAMLError) as pure:
+        yaml.safe_load(bad)
+    assert str(caught.value) == str(pure.value)
