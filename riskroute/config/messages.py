@@ -8,7 +8,6 @@ message says what is wrong in the config's words (``must be > 0 (got -3)``, ``un
 
 from __future__ import annotations
 
-import difflib
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -225,6 +224,8 @@ def validation_error(
 
 def suggest(key: str, known: Sequence[str]) -> str:
     """`` (did you mean 'mass_kg'?)`` for a misspelt ``key``, else the known keys."""
+    import difflib  # on use (≈ 1.5 ms): a valid config never needs it
+
     close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
     if close:
         return f" (did you mean {close[0]!r}?)"
