@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+from typing import Any
 
 import click
 
@@ -32,6 +33,15 @@ class LazyGroup(click.Group):
     ``riskroute --help`` lists the commands without importing any of them (their modules
     import numpy, pydantic, the engine).
     """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        """The process's entry point (the console script, ``python -m riskroute``); click's
+        ``CliRunner`` calls :meth:`main` instead. Marks the process for the start-up phase
+        (:mod:`riskroute.cli._startup`)."""
+        from riskroute.cli._startup import process_entry
+
+        process_entry()
+        return super().__call__(*args, **kwargs)
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return list(COMMANDS)

@@ -119,6 +119,9 @@ def command(
       riskroute check configs/*.yaml --scheduler local:2
       riskroute check configs/*.yaml --scheduler tcp://10.0.0.5:8786
     """
+    from riskroute.cli import _startup
+
+    _startup.begin()  # the collector paused until the first config is checked
     from riskroute.errors import InputError, parameters_as_config_keys
     from riskroute.outputs.checks import format_results, format_text, write_atomic
     from riskroute.outputs.staging import check_writable_dir
@@ -147,8 +150,12 @@ def command(
         for path in config_files
     ]
     if scheduler is None and workers is None:
-        results = [check_config_task(*args) for args in arguments]
+        results = []
+        for args in arguments:
+            results.append(check_config_task(*args))
+            _startup.end()  # the first config loaded the modules and built the schema
     else:
+        _startup.end()
         from riskroute.cli.progress import progress_reporter
         from riskroute.scale import run_tasks
 

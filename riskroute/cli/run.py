@@ -49,13 +49,17 @@ def command(
       riskroute run configs/brooklyn.yaml --set simulation.draws=2000 --out /tmp/brooklyn
       riskroute run configs/brooklyn.yaml --json --quiet | jq .fatalities_per_flight_hour
     """
-    from riskroute.cli.progress import progress_reporter
-    from riskroute.config import load_config
-    from riskroute.outputs import write_outputs
-    from riskroute.outputs.summary import summary_dict
-    from riskroute.pipeline import run_config
+    from riskroute.cli import _startup
 
-    config = load_config(config_file, overrides)
+    with _startup.phase():  # the collector paused while the modules and the config load
+        import riskroute.engine  # noqa: F401 - run_config imports it: in the start-up phase
+        from riskroute.cli.progress import progress_reporter
+        from riskroute.config import load_config
+        from riskroute.outputs import write_outputs
+        from riskroute.outputs.summary import summary_dict
+        from riskroute.pipeline import run_config
+
+        config = load_config(config_file, overrides)
     output_dir, where = checked_output_dir(out_dir, config.output_dir, config.path)
     with progress_reporter(enabled=not quiet, description="impacts along the route") as progress:
         outcome = run_config(config, progress=progress)

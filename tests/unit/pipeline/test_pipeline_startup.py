@@ -5,6 +5,8 @@
   the original five configs (no geofence) not shapely either.
 * The engine imports numba only for problems large enough to need its compiled loops: the
   bundled configs run without it, and without scipy.special (riskroute._cephes).
+* A ``riskroute`` process pauses the cyclic garbage collector for its start-up only
+  (riskroute.cli._startup); in-process callers of the CLI keep theirs untouched.
 """
 
 from __future__ import annotations
@@ -69,3 +71,55 @@ def test_a_bundled_run_does_not_import_numba(tmp_path) -> None:
     # nor scipy.special (riskroute._cephes ports ndtri/ndtr) nor scipy.ndimage (which imports it)
     expect = ["0", "False", "True", "False", "False", "True", "True", "True"]
     assert imported(CLI.format(args=args)) == expect
+
+
+#: runs the CLI as the console script does (``main()``: LazyGroup.__call__), then prints the
+#: collector's state: enabled, and how many objects the start-up phase froze
+GC_AFTER = (
+    "import gc, sys\n"
+    "from riskroute.cli import main\n"
+    "sys.argv = ['riskroute', *{args!r}]\n"
+    "try:\n"
+    "    main()\n"
+    "except SystemExit as exc:\n"
+    "    code = exc.code\n"
+    "print(code, gc.isenabled(), gc.get_freeze_count() > 10000, file=sys.stderr)\n"
+)
+
+
+def test_a_run_pauses_the_collector_for_its_start_up_only(tmp_path) -> None:
+    args = ["run", "configs/brooklyn.yaml", "--quiet", "--out", str(tmp_path / "out")]
+    assert imported(GC_AFTER.format(args=args)) == ["0", "True", "True"]
+    # a config that does not load: the pause ends too
+    args = ["run", str(tmp_path / "missing.yaml"), "--quiet"]
+    assert imported(GC_AFTER.format(args=args)) == ["2", "True", "True"]
+
+
+def test_a_check_pauses_the_collector_for_its_first_config_only() -> None:
+    args = ["check", "--validate-only", "--quiet", "configs/brooklyn.yaml", "configs/bronx.yaml"]
+    assert imported(GC_AFTER.format(args=args)) == ["0", "True", "True"]
+
+
+def test_in_process_callers_keep_their_collector() -> None:
+    """CliRunner calls ``main.main()``, not ``main()``: the collector is not touched."""
+    code = (
+        "import gc, sys\n"
+        "from click.testing import CliRunner\n"
+        "from riskroute.cli import main\n"
+        "result = CliRunner().invoke(main, ['check', '--validate-only', 'configs/brooklyn.yaml'])\n"
+        "print(result.exit_code, gc.isenabled(), gc.get_freeze_count(), file=sys.stderr)\n"
+    )
+    assert imported(code) == ["0", "True", "0"]
+
+
+def test_the_start_up_phase_acts_once_and_only_for_the_command() -> None:
+    code = (
+        "import gc, sys\n"
+        "from riskroute.cli import _startup\n"
+        "_startup.begin(); a = gc.isenabled(); _startup.end()\n"  # not marked: nothing
+        "_startup.process_entry(); _startup.begin(); b = gc.isenabled()\n"
+        "_startup.end(); c = gc.isenabled(); frozen = gc.get_freeze_count() > 0\n"
+        "_startup.end(); _startup.begin(); d = gc.isenabled()\n"  # once per process
+        "print(a, b, c, frozen, d, file=sys.stderr)\n"
+    )
+    assert imported(code) == ["True", "False", "True", "True", "True"]
