@@ -262,12 +262,15 @@ def _safe_load(text: str) -> Any:
     """``yaml.safe_load`` on libyaml's parser when PyYAML has it (≈ 10x faster; the same
     constructor and resolvers); a text it refuses is read again by the pure-Python loader,
     whose error is the one raised."""
-    loader = getattr(yaml, "CSafeLoader", None)
-    if loader is not None:
+    fast = getattr(yaml, "CSafeLoader", None)
+    if fast is not None:
+        loader = fast(text)
         try:
-            return yaml.load(text, Loader=loader)
+            return loader.get_single_data()
         except yaml.YAMLError:
             pass
+        finally:
+            loader.dispose()
     return yaml.safe_load(text)
 
 
