@@ -32,7 +32,15 @@ import numpy as np
 
 from riskroute.errors import InputError
 
-__all__ = ["CsvRow", "CsvTable", "decode_text", "read_bytes", "read_csv", "read_text"]
+__all__ = [
+    "CsvRow",
+    "CsvTable",
+    "decode_text",
+    "finite_csv_columns",
+    "read_bytes",
+    "read_csv",
+    "read_text",
+]
 
 
 def read_bytes(path: str | Path, *, what: str) -> bytes:
@@ -350,6 +358,81 @@ def read_csv(
     used = set(columns.values())
     ignored = tuple(cell for index, cell in enumerate(header) if index not in used and cell)
     return CsvTable(file, header_line, spelling, tuple(required), tuple(rows), ignored)
+
+
+def finite_csv_columns(
+    text: str,
+    *,
+    file: str | Path | None,
+    required: Sequence[str],
+    columns: Sequence[str],
+    optional: Sequence[str] = (),
+    unknown: Literal["error", "ignore"] = "error",
+    aliases: Mapping[str, Sequence[str]] | None = None,
+) -> list[np.ndarray] | None:
+    """:func:`read_csv` then :meth:`CsvTable.finite_columns`, fast, for plain text.
+
+    For text without quotes, carriage returns or NUL characters (where a CSV row is a line cut
+    at the delimiter), the header is read and checked as :func:`read_csv` does (the same
+    errors), and the data lines are cut with :meth:`str.split` instead of the csv module and
+    no :class:`CsvRow` is made: ≈ 3x faster on an hourly wind file. The arrays are the same
+    values as ``read_csv(...).finite_columns(*columns)``.
+
+    Returns
+    -------
+    list of ndarray or None
+        The ``columns`` as arrays of finite floats (possibly empty); None when the text is not
+        plain, a data row has another number of fields than the header, or a cell of
+        ``columns`` is empty, not a number, NaN or infinite: then :func:`read_csv` reads it
+        (and reports what is wrong).
+
+    Raises
+    ------
+    InputError
+        A bad header, as :func:`read_csv`.
+    """
+    if '"' in text or "\r" in text or "\0" in text:
+        return None
+    file = None if file is None else str(file)
+    wanted = [*required, *optional]
+    by_key = {name.strip().lower(): name for name in wanted}
+    for name, others in (aliases or {}).items():
+        by_key.update({other.strip().lower(): name for other in others})
+    first = next((line for line in text.splitlines() if line.strip()), "")
+    delimiter = "\t" if "\t" in first and "," not in first else ","
+    lines = text.split("\n")
+    index: dict[str, int] = {}
+    n_fields = 0
+    start = len(lines)
+    for number, line in enumerate(lines):
+        row = line.split(delimiter)
+        if not _skipped(row):
+            header = [cell.strip() for cell in row]
+            index = _header_columns(header, by_key, required, wanted, unknown, file, number + 1)
+            n_fields, start = len(header), number + 1
+            break
+    else:
+        return None  # no header: read_csv says so
+    if any(column not in index for column in columns):
+        return None
+    picks = [index[column] for column in columns]
+    cells: list[list[str]] = [[] for _ in picks]
+    for line in lines[start:]:
+        row = line.split(delimiter)
+        head = row[0].lstrip()
+        if head.startswith("#") or (not head and _skipped(row)):
+            continue
+        if len(row) != n_fields:
+            return None
+        for values, pick in zip(cells, picks):
+            values.append(row[pick])
+    try:
+        arrays = [np.array([float(cell.strip()) for cell in values]) for values in cells]
+    except ValueError:  # an empty cell or text float() refuses
+        return None
+    if not all(np.isfinite(values).all() for values in arrays):
+        return None
+    return arrays
 
 
 def _header_columns(

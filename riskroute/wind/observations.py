@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from riskroute.errors import InputError, ParameterError
-from riskroute.textfiles import read_csv, read_text
+from riskroute.textfiles import finite_csv_columns, read_csv, read_text
 from riskroute.wind.models import WindSample, check_n
 from riskroute.wind.vectors import COMPASS_SECTORS, compass_sector, wind_vector
 
@@ -147,6 +147,19 @@ class ObservedWind:
     def _read_csv(cls, path: str | Path, speed_column: str, direction_column: str) -> ObservedWind:
         """:meth:`from_csv` without the memo of files already read."""
         text = read_text(path, what="wind file")
+        fast = finite_csv_columns(
+            text,
+            file=path,
+            required=(direction_column, speed_column),
+            columns=(direction_column, speed_column),
+            unknown="ignore",
+        )
+        if fast is not None and fast[0].size:  # plain text, every cell a finite number
+            direction_values, speed_values = fast
+            if (speed_values >= 0).all() and (
+                (direction_values >= 0) & (direction_values <= 360)
+            ).all():
+                return cls(speed_values, direction_values, source=str(path))
         table = read_csv(
             text, file=path, required=(direction_column, speed_column), unknown="ignore"
         )

@@ -10,7 +10,14 @@ import pytest
 
 from riskroute.errors import InputError
 from riskroute.route import read_route
-from riskroute.textfiles import CsvTable, decode_text, read_bytes, read_csv, read_text
+from riskroute.textfiles import (
+    CsvTable,
+    decode_text,
+    finite_csv_columns,
+    read_bytes,
+    read_csv,
+    read_text,
+)
 from riskroute.wind import ObservedWind
 
 
@@ -191,3 +198,108 @@ def test_route_csv_and_wind_csv_share_the_header_rule(tmp_path):
     assert ObservedWind.from_csv(wind).mean_vector() == pytest.approx((0.0, 2.0), abs=1e-12)
     route = write(tmp_path, "LAT , Lon\n40.7,-73.9\n40.71,-73.9\n", "r.csv")
     assert read_route(route).n == 2
+
+
+# ------------------------------------------------------------------- finite_csv_columns
+FAST_ARGS = {"required": ("direction_deg", "speed_mps"), "columns": ("direction_deg", "speed_mps")}
+
+
+def slow_columns(text: str, **kwargs):
+    """What finite_csv_columns stands for: read_csv, then CsvTable.finite_columns."""
+    columns = kwargs.pop("columns")
+    return read_csv(text, file="w.csv", **kwargs).finite_columns(*columns)
+
+
+def assert_fast_is_slow(text: str, **kwargs) -> None:
+    kwargs = {**FAST_ARGS, **kwargs}
+    fast = finite_csv_columns(text, file="w.csv", **kwargs)
+    assert fast is not None, text
+    slow = slow_columns(text, **kwargs)
+    assert slow is not None
+    for a, b in zip(fast, slow):
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def test_finite_csv_columns_reads_as_read_csv_does():
+    wind = (Path(__file__).parents[3] / "data" / "wind_greensboro_tmy3.csv").read_text("utf-8")
+    assert_fast_is_slow(wind, unknown="ignore")
+    for text in (
+        "direction_deg,speed_mps\n200,6.2\n230,5.25\n",
+        "direction_deg,speed_mps\n200,6.2",  # no final newline
+        "# a comment\n\n  \nDirection_Deg , SPEED_MPS\n 200 , 6.2 \n\n# more\n 1e2,0\n",
+        "   # indented comment\ndirection_deg,speed_mps\n,\n200,6.2\n",  # "," alone: empty row
+        "time,direction_deg,x,speed_mps\nt,10,a,1.5\nu,350,b,0.0\n",
+        "direction_deg\tspeed_mps\n200\t6.2\n230\t5.2\n",
+        "direction_deg,speed_mps\n",  # header only: empty arrays
+        "direction_deg,speed_mps\n200,6.2\n#,\n  ,  \n7,8\n",
+        "direction_deg,speed_mps\n-0.0,1e-320\n360,  12345678901234567890\n",
+    ):
+        assert_fast_is_slow(text, unknown="ignore")
+    assert_fast_is_slow("dir,speed_mps\n1,2\n", unknown="error", aliases={"direction_deg": ["dir"]})
+    assert finite_csv_columns("direction_deg,speed_mps\n", file=None, **FAST_ARGS) == [
+        pytest.approx([]),
+        pytest.approx([]),
+    ]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        'direction_deg,speed_mps\n"200",6.2\n',  # quotes: the csv module's rules
+        "direction_deg,speed_mps\r\n200,6.2\r\n",  # carriage returns
+        "direction_deg,speed_mps\n200,6.2\x00\n",
+        "direction_deg,speed_mps\n200,6.2,1\n",  # another number of fields
+        "direction_deg,speed_mps\n200\n",
+        "direction_deg,speed_mps\n200,\n",  # empty cell
+        "direction_deg,speed_mps\n200,fast\n",
+        "direction_deg,speed_mps\n200,nan\n",
+        "direction_deg,speed_mps\n200,-inf\n",
+        "# only comments\n\n",  # no header
+    ],
+)
+def test_finite_csv_columns_leaves_the_rest_to_read_csv(text):
+    assert finite_csv_columns(text, file="w.csv", unknown="ignore", **FAST_ARGS) is None
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "direction_deg;speed_mps\n200;6.2\n",
+        "200,6.2\n230,5.2\n",
+        "direction_deg,speed_mps,Speed_mps\n1,2,3\n",
+        "direction_deg,wind\n1,2\n",
+        "\n# c\ndirection_deg,speed_mps,extra\n1,2,3\n",
+    ],
+)
+def test_finite_csv_columns_header_errors_are_read_csvs(text):
+    fast = error_of(finite_csv_columns, text, file="w.csv", **FAST_ARGS)
+    slow = error_of(read_csv, text, file="w.csv", required=FAST_ARGS["required"])
+    assert fast.one_line() == slow.one_line()
+
+
+def test_finite_csv_columns_on_random_texts_agrees_with_read_csv():
+    import numpy as np
+
+    rng = np.random.default_rng(9)
+    cells = ["1", " 2.5 ", "-3", "1e3", "", "x", "nan", "360", "0", " #7", "#", "  "]
+    passed = 0
+    for _ in range(400):
+        lines = ["direction_deg,speed_mps" if rng.random() < 0.9 else "speed_mps,direction_deg"]
+        lines[:0] = ["# c"] * int(rng.integers(0, 2))
+        for _ in range(int(rng.integers(0, 6))):
+            fields = [str(rng.choice(cells)) for _ in range(int(rng.choice([2, 2, 2, 1, 3])))]
+            lines.append(",".join(fields))
+        text = "\n".join(lines) + ("\n" if rng.random() < 0.5 else "")
+        fast = finite_csv_columns(text, file="w.csv", unknown="ignore", **FAST_ARGS)
+        try:
+            slow = slow_columns(text, unknown="ignore", **FAST_ARGS)
+        except InputError:
+            slow = None
+        if fast is None:  # plain text: only where read_csv finds no finite columns either
+            assert slow is None, text
+            continue
+        assert slow is not None, text
+        passed += 1
+        for a, b in zip(fast, slow):
+            assert a.tobytes() == b.tobytes(), text
+    assert passed > 50
