@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/bench_fleet.py              # 16 routes
     python benchmarks/bench_fleet.py --routes 40 --draws 4000
+    python benchmarks/bench_fleet.py --routes 1000 --cases t1 t2 l2   # the benchmark
 
 Generates N routes of 2–20 km (make_synthetic's meandering routes, Talon, 20 m spacing, the
 observed Greensboro wind) over make_synthetic's synthetic 100 m population field (the 60 km
@@ -95,19 +96,32 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--routes", type=int, default=16)
     parser.add_argument("--draws", type=int, default=2000)
+    parser.add_argument(
+        "--cases",
+        nargs="+",
+        default=["t1", "t2", "p2", "l1", "l2"],
+        help="fleet cases: t1/t2 threads, p2 processes, l1/l2 LocalCluster (default: all)",
+    )
+    parser.add_argument(
+        "--baselines",
+        nargs="+",
+        default=["sequential", "pairs"],
+        help="riskroute run one process each: sequential, pairs (two at a time)",
+    )
     args = parser.parse_args(argv)
     folder = ensure_inputs(args.routes, args.draws)
     n = args.routes
     py = [sys.executable, "-m", "riskroute"]
     # warm numba's on-disk cache once, so no case pays the compilation
     subprocess.run([*py, "run", "routes/r0000.yaml", "--quiet"], cwd=folder, env=_env(), check=True)
-    cases = {
-        "fleet, threads, 1 worker": ["--workers", "1"],
-        "fleet, threads, 2 workers": ["--workers", "2"],
-        "fleet, processes, 2 workers": ["--scheduler", "processes", "--workers", "2"],
-        "fleet, LocalCluster local:1": ["--scheduler", "local:1"],
-        "fleet, LocalCluster local:2": ["--scheduler", "local:2"],
+    every = {
+        "t1": ("fleet, threads, 1 worker", ["--workers", "1"]),
+        "t2": ("fleet, threads, 2 workers", ["--workers", "2"]),
+        "p2": ("fleet, processes, 2 workers", ["--scheduler", "processes", "--workers", "2"]),
+        "l1": ("fleet, LocalCluster local:1", ["--scheduler", "local:1"]),
+        "l2": ("fleet, LocalCluster local:2", ["--scheduler", "local:2"]),
     }
+    cases = dict(every[key] for key in args.cases)
     times: dict[str, float] = {}
     summaries = set()
     for k, (label, extra) in enumerate(cases.items()):
@@ -115,22 +129,24 @@ def main(argv: list[str] | None = None) -> int:
         times[label] = timed([*py, "fleet", "fleet.yaml", "--quiet", "--out", out, *extra], folder)
         summaries.add((folder / out / "fleet_summary.json").read_bytes())
     configs = sorted((folder / "routes").glob("r*.yaml"))
-    print(f"  load {os.getloadavg()[0]:.2f}: riskroute run × {n}, one after the other", flush=True)
-    start = time.perf_counter()
-    for config in configs:
-        subprocess.run([*py, "run", str(config), "--quiet"], cwd=folder, env=_env(), check=True)
-    times["riskroute run, one process each, sequential"] = time.perf_counter() - start
-    print(f"  load {os.getloadavg()[0]:.2f}: riskroute run × {n}, two at a time", flush=True)
-    start = time.perf_counter()
-    for i in range(0, n, 2):
-        procs = [
-            subprocess.Popen([*py, "run", str(c), "--quiet"], cwd=folder, env=_env())
-            for c in configs[i : i + 2]
-        ]
-        for p in procs:
-            p.wait()
-    times["riskroute run, one process each, two at a time"] = time.perf_counter() - start
-    base = times["riskroute run, one process each, sequential"]
+    if "sequential" in args.baselines:
+        print(f"  load {os.getloadavg()[0]:.2f}: riskroute run × {n}, one after the other")
+        start = time.perf_counter()
+        for config in configs:
+            subprocess.run([*py, "run", str(config), "--quiet"], cwd=folder, env=_env(), check=True)
+        times["riskroute run, one process each, sequential"] = time.perf_counter() - start
+    if "pairs" in args.baselines:
+        print(f"  load {os.getloadavg()[0]:.2f}: riskroute run × {n}, two at a time", flush=True)
+        start = time.perf_counter()
+        for i in range(0, n, 2):
+            procs = [
+                subprocess.Popen([*py, "run", str(c), "--quiet"], cwd=folder, env=_env())
+                for c in configs[i : i + 2]
+            ]
+            for p in procs:
+                p.wait()
+        times["riskroute run, one process each, two at a time"] = time.perf_counter() - start
+    base = times.get("riskroute run, one process each, sequential") or next(iter(times.values()))
     print(f"\n{n} routes of 2–20 km, {args.draws} draws, 20 m spacing (2 cores)")
     print(f"{'case':<48} {'wall [s]':>9} {'routes/s':>9} {'× baseline':>11}")
     for label, seconds in times.items():

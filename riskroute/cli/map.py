@@ -45,7 +45,7 @@ DEFAULT_TILE_CELLS = 512
     default=None,
     help="How risk_map is written: cog (one Cloud-Optimised GeoTIFF risk_map.tif), tiles "
     "(risk_map.vrt mosaic of one GeoTIFF per tile in risk_map_tiles/, for areas too large for "
-    "one file) or auto (cog up to 2 GiB of uncompressed bands) [default: map.layout, auto].",
+    "one file) or auto (cog up to 1 GiB of uncompressed bands) [default: map.layout, auto].",
 )
 @scheduler_option
 @workers_option

@@ -1081,7 +1081,7 @@ class MapSection(Section):
             "How risk_map is written: cog (one Cloud-Optimised GeoTIFF risk_map.tif), tiles "
             "(risk_map.vrt, a VRT mosaic of one GeoTIFF per tile in risk_map_tiles/, for areas "
             "too large for one file; implies tiles of map.tile_cells, default 512) or auto (cog "
-            "up to 2 GiB of uncompressed bands, tiles above). `riskroute map --layout` "
+            "up to 1 GiB of uncompressed bands, tiles above). `riskroute map --layout` "
             "overrides it."
         ),
     )

@@ -221,7 +221,7 @@ output:
 #   speed_mps: 12                   # speed [m/s] (default route.speed_mps)
 #   headings: 16                    # heading bins over 360°, in [1, 72] (default 16)
 #   tile_cells: 512                 # compute in tiles of at most 512 × 512 cells, each a Dask task (same map)
-#   layout: auto                    # cog (one risk_map.tif), tiles (risk_map.vrt + risk_map_tiles/), auto (tiles above 2 GiB)
+#   layout: auto                    # cog (one risk_map.tif), tiles (risk_map.vrt + risk_map_tiles/), auto (tiles above 1 GiB)
 #   exclude: ../sample_routes/brooklyn_no_fly.geojson   # areas a planned route may not enter
 
 # --- Uncertainty (riskroute sensitivity; a plain run ignores it) ---------------------------

@@ -36,7 +36,7 @@ MOSAIC = "risk_map.vrt"
 TILES_DIR = "risk_map_tiles"
 LAYOUTS = ("auto", "cog", "tiles")
 #: layout "auto" writes one COG up to this many bytes of uncompressed bands, tiles above [bytes]
-SINGLE_FILE_MAX_BYTES = 2 * 1024**3
+SINGLE_FILE_MAX_BYTES = 1024**3
 #: GDAL's block cache while the COG is assembled from the tiles [MB]
 COG_CACHE_MB = 256
 #: cells read at a time for the quicklook [count]
