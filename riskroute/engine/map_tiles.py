@@ -36,7 +36,15 @@ from riskroute.engine.maps import (
 from riskroute.errors import InputError, ParameterError
 from riskroute.population import PopulationRaster
 
-__all__ = ["MapTile", "TiledRiskMap", "map_tile", "tile_name", "tile_windows", "tiled_map"]
+__all__ = [
+    "MapTile",
+    "TiledRiskMap",
+    "grid_description",
+    "map_tile",
+    "tile_name",
+    "tile_windows",
+    "tiled_map",
+]
 
 Window = tuple[int, int, int, int]
 
@@ -120,6 +128,22 @@ def write_tile_geotiff(
         os.replace(part, path)
     finally:
         part.unlink(missing_ok=True)
+
+
+def grid_description(
+    grid: MapGrid,
+) -> tuple[str, tuple[float, ...], int, int, float, list[list[float]]]:
+    """A map grid as :func:`map_tile` takes it (picklable, no full-area array): CRS WKT, affine
+    coefficients, width, height [cells], resolution [m] and the local frame."""
+    t = grid.transform
+    return (
+        grid.crs.to_wkt(),
+        (t.a, t.b, t.c, t.d, t.e, t.f),
+        grid.width,
+        grid.height,
+        grid.resolution_m,
+        grid.frame.tolist(),
+    )
 
 
 def map_tile(
@@ -316,15 +340,7 @@ def tiled_map(
         method = "direct" if kernel.nonzero <= DIRECT_MAX_NONZERO else "fft"
     pop = problem.population
     population_source = (str(pop.path), pop.units, pop.nodata_policy, int(pop.band))
-    t = grid.transform
-    grid_source = (
-        grid.crs.to_wkt(),
-        (t.a, t.b, t.c, t.d, t.e, t.f),
-        grid.width,
-        grid.height,
-        grid.resolution_m,
-        grid.frame.tolist(),
-    )
+    grid_source = grid_description(grid)
     pad = kernel.radius
     target = problem.target_fatalities_per_flight_hour
     tiles = tuple(MapTile(w, tile_dir / tile_name(w)) for w in windows)

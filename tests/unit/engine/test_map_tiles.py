@@ -15,7 +15,7 @@ import rasterio
 from rasterio.transform import from_origin
 
 from riskroute.config import load_config
-from riskroute.engine.map_tiles import TiledRiskMap, map_tile, tile_windows
+from riskroute.engine.map_tiles import TiledRiskMap, grid_description, map_tile, tile_windows
 from riskroute.engine.maps import MapStatistics
 from riskroute.errors import InputError, ParameterError
 from riskroute.pipeline import map_config
@@ -166,14 +166,7 @@ def test_a_tile_task_allocates_only_its_tile_and_halo(
     whole = map_config(config).risk_map
     grid, pad, kernels = whole.grid, whole.pad, whole.kernel.values
     t = grid.transform
-    grid_source = (
-        grid.crs.to_wkt(),
-        (t.a, t.b, t.c, t.d, t.e, t.f),
-        grid.width,
-        grid.height,
-        grid.resolution_m,
-        grid.frame.tolist(),
-    )
+    grid_source = grid_description(grid)
     population_source = (str(study / "pop.tif"), "people_per_km2", "error", 1)
     window = (10, 12, 8, 8)
     r0, c0, nr, nc = window
