@@ -8,7 +8,8 @@ as they are made and every later collection of the oldest one scans them all aga
 ≈ 0.03–0.06 s CPU of a ``run`` or a ``check --validate-only``, 10–20 % of the floor. In a
 process started by the ``riskroute`` command (the console script or ``python -m riskroute``),
 :func:`begin` pauses the collector while a command imports its modules and loads its first
-config; :func:`end` then moves everything made so far to the permanent generation
+config (``run``: until the config is loaded; ``check --validate-only``: until the first config
+is validated); :func:`end` then moves everything made so far to the permanent generation
 (:func:`gc.freeze`), which collections skip, and lets the collector run as before for the rest
 of the command: the work's garbage is collected as it always was; the start-up's few cycles
 stay (bounded: one config's loading). In-process callers of :data:`riskroute.cli.main`

@@ -121,7 +121,7 @@ def command(
     """
     from riskroute.cli import _startup
 
-    _startup.begin()  # the collector paused until the first config is checked
+    _startup.begin()  # the collector paused until the first config is validated
     from riskroute.errors import InputError, parameters_as_config_keys
     from riskroute.outputs.checks import format_results, format_text, write_atomic
     from riskroute.outputs.staging import check_writable_dir
@@ -149,6 +149,8 @@ def command(
         (path, overrides, validate_only, write_outputs, out_dir, buffer_m, debug)
         for path in config_files
     ]
+    if not validate_only:
+        _startup.end()  # the first config's risk is computed with the collector running
     if scheduler is None and workers is None:
         results = []
         for args in arguments:

@@ -98,6 +98,9 @@ def test_a_run_pauses_the_collector_for_its_start_up_only(tmp_path) -> None:
 def test_a_check_pauses_the_collector_for_its_first_config_only() -> None:
     args = ["check", "--validate-only", "--quiet", "configs/brooklyn.yaml", "configs/bronx.yaml"]
     assert imported(GC_AFTER.format(args=args)) == ["0", "True", "True"]
+    # computing the risk: the pause ends before the first config
+    args = ["check", "--quiet", "configs/brooklyn.yaml", "--set", "simulation.draws=200"]
+    assert imported(GC_AFTER.format(args=args))[1] == "True"
 
 
 def test_in_process_callers_keep_their_collector() -> None:
