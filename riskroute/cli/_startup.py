@@ -5,7 +5,8 @@ Importing pydantic, the config's section classes, the pipeline and the engine an
 the config create ≈ 1.5·10⁵ objects that live as long as the process, and next to no garbage
 (≈ 10³ objects in cycles). With the collector running, its young generations scan each of them
 as they are made and every later collection of the oldest one scans them all again:
-≈ 0.03–0.06 s CPU of a ``run`` or a ``check --validate-only``, 10–20 % of the floor. In a
+≈ 0.08 s CPU of a ``run`` or a ``check --validate-only``, a third of the floor (the A/B in
+docs/benchmarks.md). In a
 process started by the ``riskroute`` command (the console script or ``python -m riskroute``),
 :func:`begin` pauses the collector while a command imports its modules and loads its first
 config (``run``: until the config is loaded; ``check --validate-only``: until the first config
