@@ -265,6 +265,22 @@ def _skipped(row: list[str]) -> bool:
     return not any(cell.strip() for cell in row)
 
 
+def _header_rules(
+    text: str,
+    required: Sequence[str],
+    optional: Sequence[str],
+    aliases: Mapping[str, Sequence[str]] | None,
+) -> tuple[list[str], dict[str, str], str]:
+    """The wanted column names, the case-insensitive key of every name and alias, and the
+    delimiter (a tab when the first non-blank line has tabs and no comma, else a comma)."""
+    wanted = [*required, *optional]
+    by_key = {name.strip().lower(): name for name in wanted}
+    for name, others in (aliases or {}).items():
+        by_key.update({other.strip().lower(): name for other in others})
+    first = next((line for line in text.splitlines() if line.strip()), "")
+    return wanted, by_key, "\t" if "\t" in first and "," not in first else ","
+
+
 def read_csv(
     text: str,
     *,
@@ -308,12 +324,7 @@ def read_csv(
         malformed CSV (an unclosed quote).
     """
     file = None if file is None else str(file)
-    wanted = [*required, *optional]
-    by_key = {name.strip().lower(): name for name in wanted}
-    for name, others in (aliases or {}).items():
-        by_key.update({other.strip().lower(): name for other in others})
-    first = next((line for line in text.splitlines() if line.strip()), "")
-    delimiter = "\t" if "\t" in first and "," not in first else ","
+    wanted, by_key, delimiter = _header_rules(text, required, optional, aliases)
     reader = csv.reader(io.StringIO(text, newline=""), strict=True, delimiter=delimiter)
     header: list[str] | None = None
     header_line = 0
@@ -394,12 +405,7 @@ def finite_csv_columns(
     if '"' in text or "\r" in text or "\0" in text:
         return None
     file = None if file is None else str(file)
-    wanted = [*required, *optional]
-    by_key = {name.strip().lower(): name for name in wanted}
-    for name, others in (aliases or {}).items():
-        by_key.update({other.strip().lower(): name for other in others})
-    first = next((line for line in text.splitlines() if line.strip()), "")
-    delimiter = "\t" if "\t" in first and "," not in first else ","
+    wanted, by_key, delimiter = _header_rules(text, required, optional, aliases)
     lines = text.split("\n")
     index: dict[str, int] = {}
     n_fields = 0
