@@ -3,11 +3,14 @@
 :func:`run_tasks` maps a picklable function over a list of argument tuples and returns the
 results in the order of the list, whatever the order in which they finish. Where they run:
 
-* ``scheduler=None`` (default): Dask's local scheduler in this process with ``workers``
-  threads. Measured on 2 cores (docs/benchmarks.md, benchmarks/bench_fleet.py): the engine's
-  numba kernels release the GIL, so threads run routes as fast as processes and start at once
-  (no process start-up, nothing to pickle), so threads are the default;
-* ``"processes"``: Dask's local multiprocessing scheduler with ``workers`` processes;
+* ``scheduler=None`` (default): Dask's local scheduler in this process, chosen by the number of
+  tasks as measured on 2 cores (docs/benchmarks.md "Fleets", benchmarks/bench_fleet.py): the
+  threaded scheduler for fewer than :data:`PROCESSES_FROM_TASKS` tasks (threads start at once
+  and share one process's imports: 12–16 routes ran 1.6–2× faster than on processes), the
+  multiprocessing scheduler from there on (small routes run the engine's numpy path, which
+  holds the GIL much of the time: 1,000 routes ran at 4.9 routes/s on 2 processes against
+  3.8 on 2 threads), with ``workers`` threads or processes;
+* ``"threads"`` / ``"processes"``: that local scheduler whatever the number of tasks;
 * ``"local:N"``: a :class:`distributed.LocalCluster` of N worker processes (one thread each),
   with the retries of lost workers that ``distributed`` provides;
 * ``"tcp://HOST:PORT"`` (or any address ``distributed.Client`` accepts): an existing cluster.
@@ -37,6 +40,9 @@ SCALE_HINT = "needs dask and distributed: pip install 'riskroute[scale]'"
 
 #: task retries after a failure that is not the task's own (lost worker) [count]
 DEFAULT_RETRIES = 3
+#: the default local scheduler runs this many tasks or more on processes, fewer on threads
+#: (break-even ≈ 80 routes on 2 cores: ≈ 5 s of process start-up against ≈ 0.06 s a route)
+PROCESSES_FROM_TASKS = 64
 
 
 def require_dask(where: str = "--scheduler", *, distributed: bool = False) -> None:
@@ -57,7 +63,7 @@ def require_dask(where: str = "--scheduler", *, distributed: bool = False) -> No
 
 
 def scheduler_kind(scheduler: str | None) -> tuple[str, int | None]:
-    """Parse ``--scheduler``: ``("threads"|"processes", None)``, ``("local", N)`` or
+    """Parse ``--scheduler``: ``("auto"|"threads"|"processes", None)``, ``("local", N)`` or
     ``("address", None)``.
 
     Raises
@@ -65,7 +71,9 @@ def scheduler_kind(scheduler: str | None) -> tuple[str, int | None]:
     InputError
         ``local:N`` with N not a positive integer, or an empty address.
     """
-    if scheduler is None or scheduler == "threads":
+    if scheduler is None:
+        return "auto", None
+    if scheduler == "threads":
         return "threads", None
     if scheduler == "processes":
         return "processes", None
@@ -101,8 +109,8 @@ def run_tasks(
     arguments : sequence of tuple
         One argument tuple per task.
     scheduler : str, optional
-        None / ``"threads"``, ``"processes"``, ``"local:N"`` or a cluster address (see the
-        module docstring).
+        None (threads or processes by the number of tasks), ``"threads"``, ``"processes"``,
+        ``"local:N"`` or a cluster address (see the module docstring).
     workers : int, optional
         Threads or processes of the local schedulers (default: the CPU count); ignored with a
         cluster.
@@ -123,6 +131,9 @@ def run_tasks(
         progress(0, total)
     if total == 0:
         return []
+    if kind == "auto":
+        several = (workers or os.cpu_count() or 1) > 1
+        kind = "processes" if several and total >= PROCESSES_FROM_TASKS else "threads"
     if kind in ("threads", "processes"):
         return _run_local(function, arguments, kind, workers, progress)
     from distributed import Client, LocalCluster, as_completed

@@ -263,8 +263,10 @@ scheduler_option = click.option(
     default=None,
     metavar="ADDRESS|local:N",
     callback=_scheduler_value,
-    help="Where the tasks run: 'threads' (the default: Dask's local threaded scheduler), "
-    "'processes', 'local:N' (a dask.distributed LocalCluster of N worker processes) or the "
+    help="Where the tasks run [default: Dask's local scheduler, threads for fewer than 64 "
+    "tasks, processes from 64 on (measured)]: 'threads', 'processes' (Dask's local threaded / "
+    "multiprocessing scheduler), 'local:N' (a dask.distributed LocalCluster of N worker "
+    "processes) or the "
     "address of a dask.distributed scheduler (tcp://HOST:8786; inputs and outputs by path on "
     "storage every worker shares). Needs riskroute[scale].",
 )

@@ -1,0 +1,54 @@
+"""riskroute.scale.run_tasks: results in input order on every local scheduler, and the default
+local scheduler chosen by the number of tasks (threads for few, processes for many)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from riskroute.errors import InputError
+from riskroute.scale import PROCESSES_FROM_TASKS, run_tasks, scheduler_kind
+
+
+def where_and_square(x: int) -> tuple[int, int]:
+    """A picklable task: the process it ran in and x²."""
+    return os.getpid(), x * x
+
+
+def test_few_tasks_run_on_threads_in_this_process_in_order() -> None:
+    pytest.importorskip("dask")
+    seen: list[tuple[int, int]] = []
+    results = run_tasks(
+        where_and_square,
+        [(i,) for i in range(10)],
+        workers=2,
+        progress=lambda d, t: seen.append((d, t)),
+    )
+    assert [square for _, square in results] == [i * i for i in range(10)]
+    assert {pid for pid, _ in results} == {os.getpid()}
+    assert seen[0] == (0, 10) and seen[-1] == (10, 10)
+
+
+def test_many_tasks_run_on_processes_unless_one_worker_or_threads_asked() -> None:
+    pytest.importorskip("dask")
+    n = PROCESSES_FROM_TASKS
+    arguments = [(i,) for i in range(n)]
+    results = run_tasks(where_and_square, arguments, workers=2)
+    assert [square for _, square in results] == [i * i for i in range(n)]
+    assert os.getpid() not in {pid for pid, _ in results}  # worker processes
+    for kwargs in ({"workers": 1}, {"workers": 2, "scheduler": "threads"}):
+        again = run_tasks(where_and_square, arguments, **kwargs)  # type: ignore[arg-type]
+        assert {pid for pid, _ in again} == {os.getpid()}
+        assert [square for _, square in again] == [square for _, square in results]
+
+
+def test_scheduler_kinds() -> None:
+    assert scheduler_kind(None) == ("auto", None)
+    assert scheduler_kind("threads") == ("threads", None)
+    assert scheduler_kind("processes") == ("processes", None)
+    assert scheduler_kind("local:3") == ("local", 3)
+    assert scheduler_kind("tcp://10.0.0.1:8786") == ("address", None)
+    for bad in ("local:0", "local:x", " "):
+        with pytest.raises(InputError):
+            scheduler_kind(bad)
