@@ -84,11 +84,11 @@ def command(
       riskroute map configs/brooklyn_map.yaml --layout tiles --out /tmp/map_tiles
 
     With --tile-size (or map.tile_cells) every tile is a Dask task on --scheduler (default:
-    Dask's local scheduler) that reads its window of the population raster and writes its own GeoTIFF; the
-    map equals the untiled one and no process holds the whole map. --layout tiles keeps those
-    GeoTIFFs (risk_map_tiles/) with a VRT mosaic risk_map.vrt instead of one risk_map.tif. On
-    a cluster every worker reads the population raster and writes its tile by path, so the
-    raster and the output folder must be on storage all workers share.
+    Dask's local scheduler) that reads its window of the population raster and writes its own
+    GeoTIFF; the map equals the untiled one and no process holds the whole map. --layout tiles
+    keeps those GeoTIFFs (risk_map_tiles/) with a VRT mosaic risk_map.vrt instead of one
+    risk_map.tif. On a cluster every worker reads the population raster and writes its tile by
+    path, so the raster and the output folder must be on storage all workers share.
     """
     from riskroute.cli.progress import progress_reporter
     from riskroute.cli.run import _display_path
