@@ -179,7 +179,7 @@ def bin_points(
     x: np.ndarray, y: np.ndarray, weight: np.ndarray, transform: Affine, width: int, height: int
 ) -> np.ndarray:
     """Sum of ``weight`` per cell of a north-up grid (float64, shape (height, width))."""
-    cols, rows = ~transform * (x, y)
+    cols, rows = ~transform @ (x, y)
     cols, rows = np.floor(cols).astype(np.int64), np.floor(rows).astype(np.int64)
     inside = (cols >= 0) & (cols < width) & (rows >= 0) & (rows < height)
     if not inside.all():
@@ -248,7 +248,7 @@ def write_raster(
 def utm_true_cell_area_m2(transform: Affine, width: int, height: int) -> np.ndarray:
     """True area of each UTM cell on the WGS84 ellipsoid: nominal / areal scale [m²]."""
     cols, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)
-    x, y = transform * (cols, rows)
+    x, y = transform @ (cols, rows)
     lon, lat = pyproj.Transformer.from_crs(UTM_CRS, "EPSG:4326", always_xy=True).transform(x, y)
     factors = pyproj.Proj(UTM_CRS).get_factors(lon, lat)
     return UTM_CELL_M**2 / np.asarray(factors.areal_scale)

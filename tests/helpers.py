@@ -95,7 +95,7 @@ class UtmGrid:
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
         """UTM x, y of every cell centre, each of shape ``shape``."""
         rows, cols = np.indices(self.shape)
-        x, y = self.transform * (cols + 0.5, rows + 0.5)
+        x, y = self.transform @ (cols + 0.5, rows + 0.5)
         return np.asarray(x), np.asarray(y)
 
 

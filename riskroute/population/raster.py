@@ -16,7 +16,7 @@ geographic grid and differs from the nominal area by the areal scale factor in a
 Nodata is never zero people unless the caller says so (``nodata="zero"``).
 
 Pixel convention: fractional pixel coordinates are rasterio's continuous ones, ``(col, row) =
-~transform * (x, y)``; cell ``(r, c)`` covers ``c <= col < c + 1`` and ``r <= row < r + 1`` and its
+~transform @ (x, y)``; cell ``(r, c)`` covers ``c <= col < c + 1`` and ``r <= row < r + 1`` and its
 centre is at ``(c + 0.5, r + 0.5)``.
 """
 

@@ -234,7 +234,7 @@ def test_impact_density_geotiff(brooklyn_runs):
             t = np.linspace(0.0, 1.0, 5)
             edge_c = c + np.concatenate([t, np.ones(5), t[::-1], np.zeros(5)])
             edge_r = r + np.concatenate([np.zeros(5), t, np.ones(5), t[::-1]])
-            x, y = transform * (edge_c, edge_r)
+            x, y = transform @ (edge_c, edge_r)
             lon, lat = to_lonlat.transform(x, y)
             area = abs(GEOD.polygon_area_perimeter(lon, lat)[0])
             assert per_km2[r, c] * area / 1e6 == pytest.approx(probability[r, c], rel=1e-5, abs=0)

@@ -131,7 +131,7 @@ def impact_centroid(result):
     impact = result.impact_density
     p = impact.probability
     rows, cols = np.indices(p.shape)
-    x, y = impact.transform * (cols + 0.5, rows + 0.5)
+    x, y = impact.transform @ (cols + 0.5, rows + 0.5)
     mass = p.sum()
     return np.array([np.sum(p * x) / mass, np.sum(p * y) / mass]), mass
 
@@ -302,7 +302,7 @@ def test_people_per_cell_in_4326_equals_density_in_utm(tmp_path, lon_c, lat_c):
     west, north = lon_c - width * dlon / 2, lat_c + height * dlat / 2
     transform = lonlat_transform(west, north, dlon, dlat)
     rows, cols = np.indices((height, width))
-    lon_c_cells, lat_c_cells = transform * (cols + 0.5, rows + 0.5)
+    lon_c_cells, lat_c_cells = transform @ (cols + 0.5, rows + 0.5)
     area = geod_cell_areas_m2(transform, height)[:, None]
     per_cell = field(lon_c_cells, lat_c_cells) * 1e-6 * area
     path_4326 = tmp_path / "people_per_cell_4326.tif"

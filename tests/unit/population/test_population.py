@@ -80,7 +80,7 @@ def equal_area_cell_areas_m2(
     edge_r = np.concatenate([np.zeros(n), t, np.ones(n), 1 - t])
     c = cols.ravel()[:, None] + edge_c[None, :]
     r = rows.ravel()[:, None] + edge_r[None, :]
-    x, y = transform * (c, r)
+    x, y = transform @ (c, r)
     ex, ey = to_laea.transform(x, y)
     rings = shapely.polygons(np.stack([ex, ey], axis=-1))
     return shapely.area(rings).reshape(rows.shape)
@@ -145,7 +145,7 @@ def make_unit_pair(tmp_path: Path, field) -> tuple[Path, Path]:
     """The same field as people/cell in EPSG:4326 (3″) and people/km² in UTM 18N (100 m)."""
     geo_t = from_origin(LON0 - 0.05, LAT0 + 0.04, 3 / 3600, 3 / 3600)
     rows, cols = np.mgrid[0:96, 0:120]
-    lon_c, lat_c = geo_t * (cols + 0.5, rows + 0.5)
+    lon_c, lat_c = geo_t @ (cols + 0.5, rows + 0.5)
     area = equal_area_cell_areas_m2("EPSG:4326", geo_t, rows, cols)
     geo = write_raster(
         tmp_path / "geo_people_per_cell.tif",
@@ -159,7 +159,7 @@ def make_unit_pair(tmp_path: Path, field) -> tuple[Path, Path]:
     )
     utm_t = from_origin(x0 - 3000.0, y0 + 3000.0, 100.0, 100.0)
     rows, cols = np.mgrid[0:60, 0:60]
-    x, y = utm_t * (cols + 0.5, rows + 0.5)
+    x, y = utm_t @ (cols + 0.5, rows + 0.5)
     lon_u, lat_u = pyproj.Transformer.from_crs("EPSG:32618", "EPSG:4326", always_xy=True).transform(
         x, y
     )
@@ -172,7 +172,7 @@ def make_unit_pair(tmp_path: Path, field) -> tuple[Path, Path]:
 def utm_cell_centres_lonlat(path: Path) -> tuple[np.ndarray, np.ndarray]:
     with rasterio.open(path) as ds:
         rows, cols = np.mgrid[2 : ds.height - 2 : 3, 2 : ds.width - 2 : 3]
-        x, y = ds.transform * (cols + 0.5, rows + 0.5)
+        x, y = ds.transform @ (cols + 0.5, rows + 0.5)
     return pyproj.Transformer.from_crs("EPSG:32618", "EPSG:4326", always_xy=True).transform(x, y)
 
 
@@ -228,7 +228,7 @@ def frame_error_px(path: Path, lon: np.ndarray, lat: np.ndarray, distance_m: flo
                 lon, lat, np.full(lon.size, azimuth), np.full(lon.size, distance_m)
             )
             x, y = to_crs.transform(lon2, lat2)
-            exact = np.stack(~raster.transform * (np.asarray(x), np.asarray(y)), axis=-1)
+            exact = np.stack(~raster.transform @ (np.asarray(x), np.asarray(y)), axis=-1)
             east_north = distance_m * np.stack(
                 [np.sin(np.radians(azimuth)), np.cos(np.radians(azimuth))]
             )
@@ -238,7 +238,7 @@ def frame_error_px(path: Path, lon: np.ndarray, lat: np.ndarray, distance_m: flo
             x0, y0 = to_crs.transform(lon, lat)
             np.testing.assert_allclose(
                 origin,
-                np.stack(~raster.transform * (np.asarray(x0), np.asarray(y0)), -1),
+                np.stack(~raster.transform @ (np.asarray(x0), np.asarray(y0)), -1),
                 atol=1e-9,
             )
     return worst
@@ -252,9 +252,9 @@ def transforms_for(crs: str) -> dict[str, Affine]:
         "north-up": from_origin(x0 - half, y0 + half, cell, cell),
         "south-up": Affine(cell, 0.0, x0 - half, 0.0, cell, y0 - half),
         "rotated": Affine.translation(x0, y0)
-        * Affine.rotation(30.0)
-        * Affine.scale(cell, -cell)
-        * Affine.translation(-40, -40),
+        @ Affine.rotation(30.0)
+        @ Affine.scale(cell, -cell)
+        @ Affine.translation(-40, -40),
     }
 
 
@@ -344,7 +344,7 @@ def test_density_at_matches_window_read_across_tiles(tmp_path: Path) -> None:
     t = from_origin(580000, 4510000, 100, 100)
     path = write_raster(tmp_path / "r.tif", data, "EPSG:32618", t, dtype="float64")
     cols, rows = rng.uniform(0, 41, 500), rng.uniform(0, 37, 500)
-    x, y = t * (cols, rows)
+    x, y = t @ (cols, rows)
     lon, lat = pyproj.Transformer.from_crs("EPSG:32618", "EPSG:4326", always_xy=True).transform(
         x, y
     )
