@@ -16,24 +16,24 @@ def cli(*args: str):
     return invoke(args)
 
 
-def test_init_writes_the_starter_and_refuses_to_overwrite(tmp_path):
+def test_init_writes_the_starter_and_refuses_to_overwrite(tmp_path, monkeypatch):
     runner = CliRunner()
-    with runner.isolated_filesystem(temp_dir=tmp_path):
-        first = runner.invoke(main, ["init"])
-        assert first.exit_code == 0, first.output
-        written = Path("configs/my_flight.yaml")
-        assert written.read_text() == starter_config_text()
-        written.write_text("# edited\n")
-        again = runner.invoke(main, ["init"])
-        assert again.exit_code == 2
-        assert "already exists" in again.output and "--force" in again.output
-        assert len(again.output.strip().splitlines()) == 1
-        assert written.read_text() == "# edited\n"  # untouched
-        forced = runner.invoke(main, ["init", "--force"])
-        assert forced.exit_code == 0
-        assert written.read_text() == starter_config_text()
-        folder = runner.invoke(main, ["init", "configs"])
-        assert folder.exit_code == 2 and "folder" in folder.output
+    monkeypatch.chdir(tmp_path)
+    first = runner.invoke(main, ["init"])
+    assert first.exit_code == 0, first.output
+    written = Path("configs/my_flight.yaml")
+    assert written.read_text() == starter_config_text()
+    written.write_text("# edited\n")
+    again = runner.invoke(main, ["init"])
+    assert again.exit_code == 2
+    assert "already exists" in again.output and "--force" in again.output
+    assert len(again.output.strip().splitlines()) == 1
+    assert written.read_text() == "# edited\n"  # untouched
+    forced = runner.invoke(main, ["init", "--force"])
+    assert forced.exit_code == 0
+    assert written.read_text() == starter_config_text()
+    folder = runner.invoke(main, ["init", "configs"])
+    assert folder.exit_code == 2 and "folder" in folder.output
 
 
 def test_init_to_stdout():

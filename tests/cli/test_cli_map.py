@@ -73,7 +73,8 @@ def test_map_writes_a_cog_png_and_summary(study: Path) -> None:
         assert "heading 90 deg" in tif.descriptions[4]
         assert set(tif.units) == {"fatalities per flight hour"}
         bands = tif.read()
-    assert np.allclose(np.nanmax(bands[2:], axis=0), bands[1], equal_nan=True)
+    # the worst band is the largest heading band (NaN where every heading is NaN)
+    assert np.allclose(np.max(bands[2:], axis=0), bands[1], equal_nan=True)
     summary = json.loads((study / "m" / "map_summary.json").read_text())
     for key in ("cells", "area_km2", "share_of_area_above_target", "maximum", "kernel"):
         assert key in summary
