@@ -5,9 +5,10 @@ which numbers moved, by how much and why::
 
     python scripts/update_golden.py
 
-It runs every bundled config (``configs/*.yaml``) at its own seed, ``riskroute descent --json
---fit`` for both aircraft presets and ``riskroute descent --config configs/talon_modes.yaml``,
-and writes what they print or write to ``tests/golden/``.
+It runs every bundled config (``configs/*.yaml``) at its own seed (and ``riskroute map`` for
+those with a ``map:`` section), ``riskroute descent --json --fit`` for both aircraft presets and
+``riskroute descent --config configs/talon_modes.yaml``, and writes what they print or write to
+``tests/golden/``.
 """
 
 from __future__ import annotations
@@ -20,7 +21,14 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
-from golden import GOLDEN, descent_args, run_config_outputs, run_descent_json  # noqa: E402
+from golden import (  # noqa: E402
+    GOLDEN,
+    descent_args,
+    map_configs,
+    run_config_outputs,
+    run_descent_json,
+    run_map_summary,
+)
 
 
 def main() -> None:
@@ -33,6 +41,12 @@ def main() -> None:
             )
             (GOLDEN / f"{config.stem}.samples.csv").write_text(samples)
             print(f"wrote golden numbers of {config.name}")
+        for config in map_configs(sorted((REPO / "configs").glob("*.yaml"))):
+            summary = run_map_summary(config, Path(tmp) / f"{config.stem}_map")
+            (GOLDEN / f"{config.stem}.map_summary.json").write_text(
+                json.dumps(summary, indent=1) + "\n"
+            )
+            print(f"wrote golden map of {config.name}")
     for preset in descent_args:
         (GOLDEN / f"descent_{preset}.json").write_text(run_descent_json(preset))
         print(f"wrote golden descent of {preset}")

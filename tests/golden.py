@@ -1,7 +1,8 @@
 """The golden numbers: how they are produced and compared (see ``scripts/update_golden.py``).
 
-The bundled configs' ``summary.json`` and ``samples.csv`` at their own seeds, and ``riskroute
-descent --json --fit`` for both presets, are stored under ``tests/golden/``. A change that moves
+The bundled configs' ``summary.json`` and ``samples.csv`` at their own seeds, the
+``map_summary.json`` of those with a ``map:`` section, and ``riskroute descent --json --fit`` for
+both presets, are stored under ``tests/golden/``. A change that moves
 any of them must do so on purpose and rewrite them with the script.
 """
 
@@ -56,6 +57,25 @@ def run_config_outputs(config: Path, out: Path) -> tuple[dict[str, Any], str]:
     for key in VOLATILE:
         summary.pop(key, None)
     return summary, (out / "samples.csv").read_text()
+
+
+def map_configs(configs: list[Path]) -> list[Path]:
+    """The configs with a ``map:`` section (their map is held too)."""
+    return [
+        c for c in configs if any(line.startswith("map:") for line in c.read_text().splitlines())
+    ]
+
+
+def run_map_summary(config: Path, out: Path) -> dict[str, Any]:
+    """``riskroute map CONFIG --out OUT`` in-process: map_summary.json less VOLATILE and its
+    timings."""
+    result = CliRunner().invoke(main, ["map", str(config), "--out", str(out), "--quiet"])
+    if result.exit_code != 0:
+        raise RuntimeError(f"riskroute map {config} failed: {result.output}")
+    summary = json.loads((out / "map_summary.json").read_text())
+    for key in (*VOLATILE, "timings_s"):
+        summary.pop(key, None)
+    return summary
 
 
 def run_descent_json(preset: str) -> str:

@@ -298,10 +298,11 @@ def map_summary_dict(outcome: Any, layout: str | None = None) -> dict[str, Any]:
         }
     timings = risk_map.extras.get("timings_s", {})
     tiles = risk_map.extras.get("tiles")
+    config_file, provenance = _portable_map_provenance(outcome)
     return {
         "name": outcome.name,
         "riskroute_version": outcome.versions["riskroute"],
-        "config_file": outcome.config_file,
+        "config_file": config_file,
         "config_sha256": outcome.config_sha256,
         "overrides": list(outcome.overrides),
         "units": UNITS,
@@ -339,9 +340,35 @@ def map_summary_dict(outcome: Any, layout: str | None = None) -> dict[str, Any]:
             "tiles": tiles,
             "tile_cells": risk_map.extras.get("tile_cells"),
         },
-        "provenance": outcome.provenance,
+        "provenance": provenance,
         "timings_s": {k: round(v, 4) for k, v in timings.items()},
     }
+
+
+def _portable_map_provenance(outcome: Any) -> tuple[str, dict]:
+    """The config file by its name and the inputs relative to the config's folder where the
+    config gives them relatively, as summary.json records them (so a checked-out repository
+    gives the same map_summary.json wherever it lies)."""
+    import copy
+
+    from riskroute.outputs.summary import _config_relative
+
+    config_path = Path(outcome.config_file)
+    base = config_path.parent
+    config = getattr(outcome, "loaded_config", None)
+    sections = config.to_dict() if config is not None else {}
+    provenance = copy.deepcopy(outcome.provenance)
+    texts = {
+        "population": (sections.get("population") or {}).get("file"),
+        "wind": (sections.get("wind") or {}).get("file"),
+        "area": (sections.get("map") or {}).get("area"),
+        "exclude": (sections.get("map") or {}).get("exclude"),
+    }
+    for key, text in texts.items():
+        entry = provenance.get(key)
+        if isinstance(entry, dict) and isinstance(entry.get("file"), str):
+            entry["file"] = _config_relative(entry["file"], text, base)
+    return config_path.name, provenance
 
 
 def write_map_summary(outcome: Any, path: Path, layout: str | None = None) -> None:
