@@ -140,9 +140,7 @@ def run_tasks(
 
     cluster = None
     if kind == "local":
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
-        )
+        cluster = _local_cluster(LocalCluster, n)
         client = Client(cluster)
     else:
         try:
@@ -170,6 +168,26 @@ def run_tasks(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _local_cluster(local_cluster: Any, n: int | None) -> Any:
+    """A LocalCluster of ``n`` one-thread worker processes with glibc's own malloc tuning.
+
+    distributed's nannies start their workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (its
+    ``distributed.nanny.pre-spawn-environ``), which makes glibc hand freed memory back to the
+    system at once and turns off its adaptive mmap threshold: every large numpy temporary of
+    the engine then costs page faults again. Measured on 70 fleet routes (2 workers, 2 cores):
+    24.5 s wall with 22 s of system time, 13.8 s with 2.7 s without it (docs/benchmarks.md,
+    "Fleets"). The other variables (one OpenMP/MKL/OpenBLAS thread per worker) are kept.
+    """
+    import dask
+
+    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+        return local_cluster(
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+        )
 
 
 def _run_local(

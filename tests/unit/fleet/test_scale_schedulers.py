@@ -52,3 +52,22 @@ def test_scheduler_kinds() -> None:
     for bad in ("local:0", "local:x", " "):
         with pytest.raises(InputError):
             scheduler_kind(bad)
+
+
+def worker_environ() -> tuple[str | None, str | None]:
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("OMP_NUM_THREADS")
+
+
+def test_local_cluster_workers_keep_glibc_malloc_defaults() -> None:
+    # distributed's nannies set MALLOC_TRIM_THRESHOLD_=65536, which doubled fleet run times on
+    # a LocalCluster (page faults on every large temporary); the one-thread variables stay
+    distributed = pytest.importorskip("distributed")
+    from riskroute.scale import _local_cluster
+
+    cluster = _local_cluster(distributed.LocalCluster, 1)
+    try:
+        with distributed.Client(cluster) as client:
+            (environ,) = client.run(worker_environ).values()
+    finally:
+        cluster.close()
+    assert tuple(environ) == (None, "1")
