@@ -179,11 +179,20 @@ def _local_cluster(local_cluster: Any, n: int | None) -> Any:
     the engine then costs page faults again. Measured on 70 fleet routes (2 workers, 2 cores):
     24.5 s wall with 22 s of system time, 13.8 s with 2.7 s without it (docs/benchmarks.md,
     "Fleets"). The other variables (one OpenMP/MKL/OpenBLAS thread per worker) are kept.
+
+    The nanny writes its variables into this process's ``os.environ`` (and leaves them there),
+    so a cluster started earlier in the process with distributed's defaults would hand the
+    setting down to the next one's workers: distributed's value is removed from ``os.environ``
+    first (a value the user chose otherwise is kept, and so reaches the workers).
     """
     import dask
 
+    name = "MALLOC_TRIM_THRESHOLD_"
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
-    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    default = environ.get(name)
+    environ[name] = None  # distributed's documented way to leave a variable unset
+    if default is not None and os.environ.get(name) == str(default):
+        del os.environ[name]
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
         return local_cluster(
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
