@@ -136,11 +136,11 @@ def run_tasks(
         kind = "processes" if several and total >= PROCESSES_FROM_TASKS else "threads"
     if kind in ("threads", "processes"):
         return _run_local(function, arguments, kind, workers, progress)
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     cluster = None
     if kind == "local":
-        cluster = _local_cluster(LocalCluster, n)
+        cluster = _local_cluster(n)
         client = Client(cluster)
     else:
         try:
@@ -170,7 +170,7 @@ def run_tasks(
             cluster.close()
 
 
-def _local_cluster(local_cluster: Any, n: int | None) -> Any:
+def _local_cluster(n: int | None) -> Any:
     """A LocalCluster of ``n`` one-thread worker processes with glibc's own malloc tuning.
 
     distributed's nannies start their workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (its
@@ -186,6 +186,7 @@ def _local_cluster(local_cluster: Any, n: int | None) -> Any:
     first (a value the user chose otherwise is kept, and so reaches the workers).
     """
     import dask
+    from distributed import LocalCluster
 
     name = "MALLOC_TRIM_THRESHOLD_"
     environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
@@ -194,7 +195,7 @@ def _local_cluster(local_cluster: Any, n: int | None) -> Any:
     if default is not None and os.environ.get(name) == str(default):
         del os.environ[name]
     with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        return local_cluster(
+        return LocalCluster(
             n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
         )
 

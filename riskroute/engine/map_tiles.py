@@ -31,6 +31,7 @@ from riskroute.engine.maps import (
     MapStatistics,
     band_descriptions,
     correlate,
+    mean_and_worst,
     resample_population,
 )
 from riskroute.errors import InputError, ParameterError
@@ -85,20 +86,20 @@ class MapTile:
 def write_tile_geotiff(
     path: Path,
     values: np.ndarray,
+    mean_worst: tuple[np.ndarray, np.ndarray],
     crs_wkt: str,
     transform: Affine,
     descriptions: Sequence[str],
 ) -> None:
     """One tile's GeoTIFF, atomically (a temporary name, then a rename in the same folder).
 
-    Band 1 the mean over headings, band 2 the worst, band 3 + k heading bin k; float32,
-    deflate (predictor 3), tiled 256 × 256 when the tile is that large, nodata NaN.
+    Band 1 the mean over headings, band 2 the worst (``mean_worst``: :func:`mean_and_worst` of
+    ``values``), band 3 + k heading bin k; float32, deflate (predictor 3), tiled 256 × 256 when
+    the tile is that large, nodata NaN.
     """
     import rasterio
 
-    with np.errstate(all="ignore"):
-        mean = np.mean(values, axis=0)
-        worst = np.max(values, axis=0)
+    mean, worst = mean_worst
     heads, rows, cols = values.shape
     profile: dict[str, Any] = {
         "driver": "GTiff",
@@ -221,13 +222,15 @@ def map_tile(
     for k in range(kernels.shape[0]):
         values[k] = correlate(density, kernels[k], method)  # type: ignore[arg-type]
     values[:, ~inside] = np.nan
+    mean_worst = mean_and_worst(values)
     statistics = MapStatistics.of_block(
-        values, inside, grid.cell_area_m2(window), target, origin=(row0, col0)
+        values, inside, grid.cell_area_m2(window), target, (row0, col0), mean_worst=mean_worst
     )
     t = grid.transform
     write_tile_geotiff(
         Path(path),
         values,
+        mean_worst,
         wkt,
         Affine(t.a, 0.0, t.c + col0 * t.a, 0.0, t.e, t.f + row0 * t.e),
         band_descriptions(np.arange(kernels.shape[0]) * (360.0 / kernels.shape[0])),

@@ -58,6 +58,7 @@ __all__ = [
     "heading_centres_deg",
     "map_grid",
     "map_kernel",
+    "mean_and_worst",
     "resample_population",
 ]
 
@@ -264,6 +265,13 @@ def map_grid(
         ]
     )
     return MapGrid(crs, transform, width, height, r, inside, frame), excluded
+
+
+def mean_and_worst(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over the heading bins and the worst bin of each cell [1/h], values (H, ...) → (...);
+    NaN where a heading is NaN (no warnings for all-NaN cells)."""
+    with np.errstate(all="ignore"):
+        return np.mean(values, axis=0), np.max(values, axis=0)
 
 
 def band_descriptions(headings_deg: np.ndarray) -> list[str]:
@@ -812,6 +820,8 @@ class MapStatistics:
         area_m2: np.ndarray,
         target: float,
         origin: tuple[int, int] = (0, 0),
+        *,
+        mean_worst: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> MapStatistics:
         """The statistics of one block.
 
@@ -826,10 +836,10 @@ class MapStatistics:
             [1/h]
         origin : (row, col)
             The block's first cell in the whole grid.
+        mean_worst : (ndarray, ndarray), optional
+            :func:`mean_and_worst` of ``values`` when the caller has it already.
         """
-        with np.errstate(all="ignore"):
-            mean = np.mean(values, axis=0)
-            worst = np.max(values, axis=0)
+        mean, worst = mean_and_worst(values) if mean_worst is None else mean_worst
         valid = inside & np.isfinite(mean)
         maximum = None
         if valid.any():
@@ -966,9 +976,7 @@ class RiskMap(MapResult):
         return self.values.max(axis=0)
 
     def mean_worst_rows(self, row0: int, row1: int) -> tuple[np.ndarray, np.ndarray]:
-        block = self.values[:, row0:row1]
-        with np.errstate(all="ignore"):
-            return np.mean(block, axis=0), np.max(block, axis=0)
+        return mean_and_worst(self.values[:, row0:row1])
 
     def tiles_in(self, folder: Path) -> tuple[Any, ...]:
         """The whole map as one tile GeoTIFF in ``folder``."""
@@ -980,6 +988,7 @@ class RiskMap(MapResult):
         write_tile_geotiff(
             tile.path,
             self.values,
+            mean_and_worst(self.values),
             self.grid.crs.to_wkt(),
             self.grid.transform,
             band_descriptions(self.kernel.headings_deg),

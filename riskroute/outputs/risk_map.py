@@ -355,7 +355,7 @@ def _portable_map_provenance(outcome: Any) -> tuple[str, dict]:
 
     config_path = Path(outcome.config_file)
     base = config_path.parent
-    config = getattr(outcome, "loaded_config", None)
+    config = outcome.loaded_config
     sections = config.to_dict() if config is not None else {}
     provenance = copy.deepcopy(outcome.provenance)
     texts = {

@@ -157,10 +157,9 @@ def move_into_place(
             raise ParameterError(
                 f"cannot create the folder {directory}: {exc.strerror or exc}", "directory"
             ) from None
-        old = [directory / name for name in replacing]
-        old += [directory / p.name for p in staged if p.is_dir() and (directory / p.name).is_dir()]
-        for path in old:
-            if path.is_dir() or path.exists():
+        folders = [p.name for p in staged if p.is_dir() and (directory / p.name).is_dir()]
+        for path in (directory / name for name in dict.fromkeys([*replacing, *folders])):
+            if path.exists():
                 if trash is None:
                     raise ValueError("replacing entries needs a trash folder")
                 os.replace(path, Path(trash) / f".replaced-{path.name}")

@@ -64,7 +64,7 @@ def test_local_cluster_workers_keep_glibc_malloc_defaults() -> None:
     distributed = pytest.importorskip("distributed")
     from riskroute.scale import _local_cluster
 
-    cluster = _local_cluster(distributed.LocalCluster, 1)
+    cluster = _local_cluster(1)
     try:
         with distributed.Client(cluster) as client:
             (environ,) = client.run(worker_environ).values()
