@@ -9,6 +9,7 @@ from typing import Any
 import click
 
 from riskroute.cli.options import (
+    OneOf,
     _workers_value,
     checked_output_dir,
     config_argument,
@@ -22,6 +23,9 @@ from riskroute.cli.options import (
     workers_option,
 )
 
+#: the layouts of risk_map (riskroute.outputs.risk_map.LAYOUTS; not imported here, so that
+#: --help stays light)
+LAYOUTS = ("auto", "cog", "tiles")
 #: tile side when --scheduler or --workers is given without --tile-size [cells]
 DEFAULT_TILE_CELLS = 512
 
@@ -41,7 +45,8 @@ DEFAULT_TILE_CELLS = 512
 )
 @click.option(
     "--layout",
-    type=click.Choice(["auto", "cog", "tiles"]),
+    type=OneOf(LAYOUTS),
+    metavar="auto|cog|tiles",
     default=None,
     help="How risk_map is written: cog (one Cloud-Optimised GeoTIFF risk_map.tif), tiles "
     "(risk_map.vrt mosaic of one GeoTIFF per tile in risk_map_tiles/, for areas too large for "

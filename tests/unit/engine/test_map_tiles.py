@@ -303,3 +303,14 @@ def test_map_tile_size_must_be_a_positive_whole_number(study: Path) -> None:
     result = invoke(["map", "study.yaml", "--tile-size", "0"], study)
     assert result.exit_code == 2
     assert "--tile-size" in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_map_layout_must_be_one_of_the_layouts(study: Path) -> None:
+    from riskroute.cli.map import LAYOUTS as CLI_LAYOUTS
+    from riskroute.outputs.risk_map import LAYOUTS
+
+    assert CLI_LAYOUTS == LAYOUTS
+    result = invoke(["map", "study.yaml", "--layout", "zip"], study)
+    assert result.exit_code == 2
+    assert "--layout" in result.output and "cog" in result.output
+    assert len(result.output.strip().splitlines()) == 1
