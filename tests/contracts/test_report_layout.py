@@ -2,10 +2,11 @@
 
 Each bundled config runs once (1,000 draws, html only; the configs with a ``map:`` section make
 their risk map first, so its page is laid out too) and the report is laid out with
-``weasyprint.HTML(...).render()``. On every page, every layout box must stay inside the page's
-content box (nothing clipped at the edge, no column of a table off the page), no page may end in a
-heading (the heading would stand alone, its content on the next page), and no page before the
-last may be more than 80 % empty.
+``weasyprint.HTML(...).render()`` as the PDF writer lays it out (after
+:func:`riskroute.outputs.report.pdf.printable_html`). On every page, every layout box must stay
+inside the page's content box (nothing clipped at the edge, no column of a table off the page),
+no page may end in a heading (the heading would stand alone, its content on the next page), and
+no page before the last may be more than 80 % empty.
 """
 
 from __future__ import annotations
@@ -106,7 +107,9 @@ def test_every_bundled_report_fits_its_pages(config, tmp_path):
     html = (tmp_path / "report.html").read_text(encoding="utf-8")
     if has_map:  # the risk map in the --out folder is on its page, and laid out
         assert "no map was found" not in html and 'alt="Risk map of the area' in html
-    assert layout_problems(html) == []
+    from riskroute.outputs.report.pdf import printable_html
+
+    assert layout_problems(printable_html(html)) == []
     # the map figure of section 2: its legend, scale bar and north arrow off the data
     from riskroute.config import load_config
     from riskroute.outputs.report import ReportData, hotspots
@@ -117,6 +120,24 @@ def test_every_bundled_report_fits_its_pages(config, tmp_path):
     layers = _map_layers(data, hotspots(data))
     figure = draw_map(layers, float(data.summary["target_fatalities_per_flight_hour"]))
     assert map_furniture_problems(figure) == []
+
+
+def test_a_long_word_in_a_table_stays_on_the_page_in_print():
+    """A 180-character file name in a plain cell of a two-column table, with the report's own
+    stylesheet: in print a cell breaks inside a word only where it would overflow, so without
+    the PDF writer's break opportunities the word widens its column off the page; with them
+    it stays on it."""
+    pytest.importorskip("weasyprint")
+    from riskroute.outputs.report.pdf import printable_html
+
+    css = (REPO / "riskroute" / "templates" / "report.css").read_text(encoding="utf-8")
+    word = "/home/operator/" + "flight_plan_without_any_space_" * 5 + "final.plan"
+    key = "sora.contingency_volume.position_holding_error_m"
+    html = (
+        f"<style>{css}</style><table class='params'><tr><td>{key}</td><td>{word}</td></tr></table>"
+    )
+    assert any("leaves the page" in p for p in layout_problems(html))
+    assert layout_problems(printable_html(html)) == []
 
 
 @pytest.mark.parametrize("span_m", [120.0, 199.0, 480.0, 2100.0, 4990.0, 51_000.0])
