@@ -7,7 +7,8 @@ Two loops per chunk of route samples:
   F1), the ground-relative impact speed and angle, and the impact point in raster pixels
   through the sample's local frame (§3.5); with the harm model's point terms (the JARUS area
   with the Dalamagkidis probability, ``HarmModel.point_terms``) also A_c·P_F of the impact
-  (:func:`harm_point`, the operations of the blocked numpy kernel one impact at a time),
+  (:func:`harm_point`, the numpy kernel's formulas one impact at a time, with fewer
+  transcendental functions),
   otherwise the speed and angle for the harm model in numpy;
 * :func:`mode_lookup` — the population density of the impact cell (1.0 inside the window,
   NaN = nodata), ρ·A_c·P_F, the per-sample mean F_{i,m}, the per-draw totals, the lost draws,
@@ -24,25 +25,50 @@ import math
 import numpy as np
 from numba import njit, prange
 
-_HALF_PI = math.pi / 2
 _KNEE = math.radians(10.0)  # as riskroute.harm._kernels: the restitution line starts at 10°
 _SLOPE = 0.2 / 80.0 * (180.0 / math.pi)
 _TAIL = 700.0
 
 
 @njit(cache=True, nogil=True)
-def harm_point(speed, angle, terms):
-    """A_c·P_F [m²] of one impact of ``speed`` [m/s] at ``angle`` [rad] from the harm model's
-    point terms (``HarmModel.point_terms``): the JARUS area and the Dalamagkidis probability,
-    the operations of ``riskroute.harm._kernels`` in their order. NaN for an angle outside
-    [0, π/2] (the numpy model refuses it)."""
-    if not (angle >= 0.0 and angle <= _HALF_PI):
+def point_constants(terms):
+    """Constants of :func:`harm_point` from the harm model's point terms: tan of the JARUS
+    lower angle and of the restitution knee, and the factor K of the Dalamagkidis
+    k = √(α/β)·(β/E)^(1/(4 p_s)) when 4 p_s is 2 (k = K / v) or 1 (k = K / v²)."""
+    c = np.empty(4)
+    c[0] = math.tan(terms[0])
+    c[1] = math.tan(_KNEE)
+    c[2] = math.exp(terms[10] + terms[8] / 2.0) / math.sqrt(terms[7])
+    c[3] = math.exp(terms[10] + terms[8]) / terms[7]
+    return c
+
+
+@njit(cache=True, nogil=True)
+def harm_point(speed, down, horizontal, terms, constants):
+    """A_c·P_F [m²] of one impact of ``speed`` [m/s] whose velocity has the components ``down``
+    and ``horizontal`` [m/s] (relative to the ground), from the harm model's point terms
+    (``HarmModel.point_terms``) and their :func:`point_constants`: the JARUS area and the
+    Dalamagkidis probability of ``riskroute.harm._kernels``, the same formulas with fewer
+    transcendental functions (docs/model.md §14.4): tan θ = down / horizontal, θ itself only
+    past the restitution knee, and for p_s = 0.5 or 0.25 P_F = v/(K + v) or v²/(K + v²)
+    without a logarithm and an exponential. Equal to the numpy model to a few ulp. NaN for an
+    upward (or NaN) impact velocity, whose angle is outside [0, π/2] (the numpy model refuses
+    it)."""
+    if not (down >= 0.0):
         return math.nan
-    theta = min(max(angle, terms[0]), _HALF_PI)
-    tan = math.tan(theta)
-    if terms[1] != 0.0:
+    if down == 0.0:
+        tan = 0.0
+    elif horizontal > 0.0:
+        tan = down / horizontal
+    else:
+        tan = math.inf  # a vertical impact
+    tan = max(tan, constants[0])  # θ at least the JARUS lower angle
+    # the slide term is (e v_h)² − v_min² where positive, and e ≤ 0.8: none unless 0.8 v_h
+    # exceeds v_min (a parachute's drift, a slow impact), so neither θ nor the rest is needed
+    # (the margin covers the rounding of v / (1 / cos θ) against v_h)
+    if terms[1] != 0.0 and 0.8 * horizontal > terms[5] * (1.0 - 1e-9):
         y = math.sqrt(tan * tan + 1.0)  # 1 / cos θ
-        x = max(theta, _KNEE) - _KNEE
+        x = math.atan(tan) - _KNEE if tan > constants[1] else 0.0
         x *= -_SLOPE
         x += 0.8  # e
         x *= speed
@@ -56,6 +82,11 @@ def harm_point(speed, angle, terms):
     else:
         area = terms[2] / tan
     area = area * terms[3] + terms[4]
+    if terms[9] == 2.0:  # p_s = 0.5: P_F = 1 / (1 + K / v)
+        return area * speed / (constants[2] + speed)
+    if terms[9] == 1.0:  # p_s = 0.25: P_F = 1 / (1 + K / v²)
+        energy = speed * speed
+        return area * energy / (constants[3] + energy)
     energy = speed * speed
     energy *= terms[7]
     log_k = np.log(energy)  # −inf at E = 0: ln k = +inf, P_F = 0
@@ -87,20 +118,30 @@ def mode_geometry(
     origin_row,  # (S,)
     jacobian,  # (S, 2, 2) [pixel/m]
     harm_terms,  # (11,) HarmModel.point_terms, or (0,): speed and angle out instead of harm
+    raster_width,  # columns of the population raster
+    raster_height,  # rows
 ):
-    """Return ``(speed, angle, harm, col, row, reach)``, each (S, N) but ``reach`` (S,) [m]:
-    impact speed [m/s] and angle below the horizontal [rad] relative to the ground (without
-    harm terms; else (0, 0)), A_c·P_F [m²] (with harm terms; else (0, 0)), the impact point in
-    absolute pixel coordinates, and the largest impact distance of each sample [m]."""
+    """Return ``(speed, angle, harm, col, row, reach, extent, finite)``.
+
+    ``speed``, ``angle``: (S, N) impact speed [m/s] and angle below the horizontal [rad]
+    relative to the ground (without harm terms; else (0, 0)); ``harm``: (S, N) A_c·P_F [m²]
+    (with harm terms; else (0, 0)); ``col``, ``row``: (S, N) the impact point in absolute pixel
+    coordinates; ``reach``: (S,) the largest impact distance of each sample [m]; ``extent``:
+    (S, 4) the smallest and largest column and row of the sample's impacts on the raster
+    (+inf, −inf, +inf, −inf when none is); ``finite``: (S,) whether every A_c·P_F of the
+    sample is a finite number (True without harm terms)."""
     n_samples, n = rows.shape[0], wind_east.shape[0]
     with_harm = harm_terms.shape[0] > 0
     shape = (0, 0) if with_harm else (n_samples, n)
     speed = np.empty(shape)
     angle = np.empty(shape)
     harm = np.empty((n_samples, n) if with_harm else (0, 0))
+    constants = point_constants(harm_terms) if with_harm else np.empty(0)
     col = np.empty((n_samples, n))
     row = np.empty((n_samples, n))
     reach = np.zeros(n_samples)
+    extent = np.empty((n_samples, 4))
+    finite = np.ones(n_samples, dtype=np.bool_)
     for i in prange(n_samples):
         r0, r1, r2, r3 = rows[i, 0], rows[i, 1], rows[i, 2], rows[i, 3]
         w0, w1, w2, w3 = weights[i, 0], weights[i, 1], weights[i, 2], weights[i, 3]
@@ -109,6 +150,8 @@ def mode_geometry(
         j10, j11 = jacobian[i, 1, 0], jacobian[i, 1, 1]
         c0, q0 = origin_col[i], origin_row[i]
         far = 0.0
+        c_lo, c_hi, r_lo, r_hi = math.inf, -math.inf, math.inf, -math.inf
+        all_finite = True
         for j in range(n):
             d = w0 * distance[r0, j]
             la = w0 * lateral[r0, j]
@@ -146,21 +189,31 @@ def mode_geometry(
             h2 = gx * gx + gl * gl
             horizontal = math.sqrt(h2)
             v = math.sqrt(h2 + uy * uy)
-            a = math.atan2(uy, horizontal)
             if with_harm:
-                harm[i, j] = harm_point(v, a, harm_terms)
+                value = harm_point(v, uy, horizontal, harm_terms, constants)
+                harm[i, j] = value
+                all_finite = all_finite and math.isfinite(value)
             else:
                 speed[i, j] = v
-                angle[i, j] = a
+                angle[i, j] = math.atan2(uy, horizontal)
             along = d + w_along * t
             across = la + w_across * t
             far = max(far, along * along + across * across)
             east = along * ce + across * cn
             north = along * cn - across * ce
-            col[i, j] = c0 + j00 * east + j01 * north
-            row[i, j] = q0 + j10 * east + j11 * north
+            c = c0 + j00 * east + j01 * north
+            r = q0 + j10 * east + j11 * north
+            col[i, j] = c
+            row[i, j] = r
+            if c >= 0.0 and r >= 0.0 and c < raster_width and r < raster_height:
+                c_lo = min(c_lo, c)
+                c_hi = max(c_hi, c)
+                r_lo = min(r_lo, r)
+                r_hi = max(r_hi, r)
         reach[i] = math.sqrt(far)
-    return speed, angle, harm, col, row, reach
+        extent[i, 0], extent[i, 1], extent[i, 2], extent[i, 3] = c_lo, c_hi, r_lo, r_hi
+        finite[i] = all_finite
+    return speed, angle, harm, col, row, reach, extent, finite
 
 
 @njit(cache=True, nogil=True)

@@ -130,7 +130,7 @@ def evaluate_mode(
     harm_terms = np.asarray(terms if terms is not None else (), dtype=np.float64)
     for start in range(0, n_samples, MODE_CHUNK_SAMPLES):
         sl = slice(start, min(n_samples, start + MODE_CHUNK_SAMPLES))
-        speed, angle, area, col, row, reach = mode_geometry(
+        speed, angle, area, col, row, reach, extent, finite = mode_geometry(
             np.ascontiguousarray(plan.node_rows[sl]),
             np.ascontiguousarray(plan.node_weights[sl]),
             tables.distance,
@@ -148,14 +148,17 @@ def evaluate_mode(
             np.ascontiguousarray(origin_px[sl, 1]),
             np.ascontiguousarray(jacobian[sl]),
             harm_terms,
+            float(population.width),
+            float(population.height),
         )
         radius[sl] = reach + 1.0
         if not harm_terms.size:  # a harm model without point terms: in numpy
             area = harm.expected_casualty_area(
                 speed, angle, mass_kg=aircraft.mass_kg, width_m=aircraft.width_m
             )
-        if not np.all(np.isfinite(area)):
-            i = start + int(np.argmax(~np.isfinite(area).all(axis=1)))
+            finite = np.isfinite(area).all(axis=1)
+        if not finite.all():
+            i = start + int(np.argmax(~finite))
             raise NonFiniteTablesError(
                 f"the {mode.name} mode's expected casualty area A_c·P_F is not a finite number "
                 f"at route sample {i}: the harm model (critical area, fatality probability) or "
@@ -164,11 +167,11 @@ def evaluate_mode(
                 quantity=f"{mode.name} expected casualty area A_c·P_F",
                 inputs=mode_inputs(mode),
             )
-        inside = (col >= 0.0) & (row >= 0.0) & (col < population.width) & (row < population.height)
-        if inside.any():
-            c_in, r_in = col[inside], row[inside]
-            c0, r0 = int(np.floor(c_in.min())), int(np.floor(r_in.min()))
-            c1, r1 = int(np.floor(c_in.max())), int(np.floor(r_in.max()))
+        # the window of the impacts on the raster (the kernel's per-sample extents)
+        any_inside = bool(np.isfinite(extent[:, 0]).any())
+        if any_inside:
+            c0, r0 = int(np.floor(extent[:, 0].min())), int(np.floor(extent[:, 2].min()))
+            c1, r1 = int(np.floor(extent[:, 1].max())), int(np.floor(extent[:, 3].max()))
             window = Window(c0, r0, c1 - c0 + 1, r1 - r0 + 1)
             density = np.ascontiguousarray(population.read_density(window), dtype=np.float64)
         else:
@@ -189,6 +192,6 @@ def evaluate_mode(
         )
         f_mean[sl], outside[sl], nodata[sl] = f, out, nod
         totals += sums
-        if impact_tiles is not None and inside.any():
+        if impact_tiles is not None and any_inside:
             impact_tiles.add(window, grid)
     return PointSums(f_mean, outside, nodata, totals, radius)
