@@ -1,21 +1,24 @@
 """The ballistic loop against its limit, side by side in one process.
 
-The engine's compiled loop (``engine._kernels.route_chunk``) and a bare gather loop over the same
-draws and samples.
+The engine's compiled loop (``engine._kernels.route_chunk``) and two bare gather loops over the
+same draws and samples.
 
-The bare loop (numba, ``parallel=True`` over samples like the engine) does only what no
+The bare loops (numba, ``parallel=True`` over samples like the engine) do only what no
 implementation can skip: per sample and draw, read the draw's distance, fall time and A_c·P_F
 from the sample's first table row, rotate to the course, add the wind drift, map through the
 sample's affine frame to a cell, gather the density and accumulate ρ·A_c·P_F into the sample's
-sum and the draw's total. No bilinear blend between rows, no window or nodata test, no counts:
-it was meant as the limit this loop can reach on this machine (it is not a correct risk where
-samples sit between nodes or impacts leave the window). Measured on a quiet moment (issue 29,
-docs/benchmarks.md) the engine's blocked, vectorised loop is faster than this scalar one (0.52×):
-a tighter limit would be written in the engine's blocks with only the gather scalar.
+sum and the draw's total. No bilinear blend between rows, no window or nodata test, no counts
+(neither is a correct risk where samples sit between nodes or impacts leave the window).
 
-Both loops run on the arguments the engine passes to ``route_chunk`` for the config (captured
+* ``bare_blocked`` — **the limit**: the engine's own structure without its extras, blocks of
+  :data:`riskroute.engine._kernels.DRAW_BLOCK` draws in three loops (cell index, vectorised;
+  the gather, scalar; accumulate, vectorised, with the engine's re-association);
+* ``bare_gather`` — the same work in one scalar loop per draw (what a plain compiled loop
+  does; the engine's blocks are faster than it, 0.52× on a quiet machine, docs/benchmarks.md).
+
+All loops run on the arguments the engine passes to ``route_chunk`` for the config (captured
 from one run), chunk by chunk; the figures are the best of ``--repeats``, in ns per
-sample × draw and as the ratio engine / bare. Issue 29's target: ratio ≤ 2.
+sample × draw and as the ratios engine / bare. Issue 29's target: engine / bare_blocked ≤ 2.
 
     python benchmarks/bench_gather_limit.py [CONFIG] [--draws 10000] [--repeats 5]
 """
@@ -71,6 +74,84 @@ def bare_gather(
     return f, sums
 
 
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _cell_index(index, dist, time_, we, wn, ce, cn, fw, c0, r0, j00, j01, j10, j11, wmax, hmax, w):
+    for q in range(index.shape[0]):
+        d = np.float64(dist[q])
+        t = np.float64(time_[q])
+        east = d * ce + fw * we[q] * t
+        north = d * cn + fw * wn[q] * t
+        col = min(max(c0 + j00 * east + j01 * north, 0.0), wmax)
+        row = min(max(r0 + j10 * east + j11 * north, 0.0), hmax)
+        index[q] = np.int64(row) * w + np.int64(col)
+
+
+@njit(cache=True, nogil=True)
+def _gather_only(out, density, index):
+    for q in range(index.shape[0]):
+        out[q] = density[index[q]]
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _sum_only(sums, rho, harm, sw):
+    acc = 0.0
+    for q in range(rho.shape[0]):
+        f = rho[q] * np.float64(harm[q])
+        acc += f
+        sums[q] += sw * f
+    return acc
+
+
+@njit(cache=True, parallel=True, nogil=True, fastmath={"reassoc", "contract"})
+def bare_blocked(
+    density, width, height, col0, row0, jac, ce, cn, rows, wf, sw, dist, time_, harm, we, wn, blocks
+):
+    """:func:`bare_gather` in the engine's blocks: cell index and sums vectorised, gather scalar."""
+    n = col0.shape[0]
+    n_draws = we.shape[0]
+    f = np.zeros(n)
+    sums = np.zeros((blocks, n_draws))
+    size = (n + blocks - 1) // blocks
+    wmax = width - 1.0
+    hmax = height - 1.0
+    iw = np.int64(width)
+    block = kernels.DRAW_BLOCK
+    for b in prange(blocks):
+        out = sums[b]
+        index = np.empty(block, dtype=np.int64)
+        rho = np.empty(block)
+        for i in range(b * size, min(n, (b + 1) * size)):
+            r = rows[i, 0]
+            acc = 0.0
+            for j0 in range(0, n_draws, block):
+                j1 = min(n_draws, j0 + block)
+                idx = index[: j1 - j0]
+                rh = rho[: j1 - j0]
+                _cell_index(
+                    idx,
+                    dist[r, j0:j1],
+                    time_[r, j0:j1],
+                    we[j0:j1],
+                    wn[j0:j1],
+                    ce[i],
+                    cn[i],
+                    wf[i],
+                    col0[i],
+                    row0[i],
+                    jac[i, 0, 0],
+                    jac[i, 0, 1],
+                    jac[i, 1, 0],
+                    jac[i, 1, 1],
+                    wmax,
+                    hmax,
+                    iw,
+                )
+                _gather_only(rh, density, idx)
+                acc += _sum_only(out[j0:j1], rh, harm[r, j0:j1], sw[i])
+            f[i] = acc / n_draws
+    return f, sums
+
+
 def capture(config_path: Path, draws: int) -> list[tuple]:
     """The arguments of every ``route_chunk`` call of one run of the config."""
     calls: list[tuple] = []
@@ -121,10 +202,15 @@ def main() -> None:
         for c in calls:
             bare_gather(*c[:8], c[8], *c[10:17], c[17])
 
+    def blocked() -> None:
+        for c in calls:
+            bare_blocked(*c[:8], c[8], *c[10:17], c[17])
+
     t_engine = best(engine, args.repeats)
     t_bare = best(bare, args.repeats)
+    t_blocked = best(blocked, args.repeats)
     load = os.getloadavg()
-    ratio = t_engine / t_bare
+    ratio = t_engine / t_blocked
     print(
         f"[gather limit] {args.config.name}: {len(calls)} chunks, {pairs:.3g} sample × draws, "
         f"best of {args.repeats}; load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
@@ -132,13 +218,16 @@ def main() -> None:
     print(
         f"    engine loop (route_chunk) {t_engine:7.3f} s   {1e9 * t_engine / pairs:6.2f} ns each"
     )
-    print(f"    bare gather loop          {t_bare:7.3f} s   {1e9 * t_bare / pairs:6.2f} ns each")
+    each = 1e9 * t_blocked / pairs
+    print(f"    bare loop, blocked (limit) {t_blocked:6.3f} s   {each:6.2f} ns each")
+    print(f"    bare loop, scalar          {t_bare:6.3f} s   {1e9 * t_bare / pairs:6.2f} ns each")
     print(
         f"    per 1e8 sample × draws: engine {1e8 * t_engine / pairs:.3f} s, "
-        f"bare {1e8 * t_bare / pairs:.3f} s"
+        f"blocked bare {1e8 * t_blocked / pairs:.3f} s, scalar bare {1e8 * t_bare / pairs:.3f} s"
     )
+    print(f"    engine / scalar bare: {t_engine / t_bare:5.2f}")
     verdict = "PASS" if ratio <= TARGET else "MISS"
-    print(f"    target engine / bare: {ratio:5.2f} (≤ {TARGET:g}) {verdict}")
+    print(f"    target engine / blocked bare: {ratio:5.2f} (≤ {TARGET:g}) {verdict}")
 
 
 if __name__ == "__main__":
