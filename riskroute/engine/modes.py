@@ -70,8 +70,10 @@ __all__ = [
 ]
 
 
-#: route samples per numpy chunk of the glide and parachute modes (arrays of samples × draws)
-MODE_CHUNK_SAMPLES = 64
+#: route samples per chunk of the glide and parachute modes: the loops' (samples, draws) arrays
+#: of impact points and A_c·P_F (24 B a pair: 7.7 MB at 10⁴ draws) stay in cache between the
+#: geometry and the look-up loop (64 samples: 12-15 % slower, docs/benchmarks.md "Issue 29")
+MODE_CHUNK_SAMPLES = 32
 
 
 def _aircraft_of(mode: GlideMode | ParachuteMode) -> AircraftSpec:
