@@ -128,6 +128,54 @@ def _draw_graticule(ax: Any, lines: list, extent: tuple[float, float, float, flo
     ax.set_ylabel("latitude (WGS84)", fontsize=7)
 
 
+#: where a marker's label may go: (dx, dy) [pt] of the text's anchor and its alignment
+LABEL_PLACES = (
+    (6.0, 6.0, "left"),
+    (-6.0, 6.0, "right"),
+    (6.0, -10.0, "left"),
+    (-6.0, -10.0, "right"),
+    (8.0, -2.5, "left"),
+    (-8.0, -2.5, "right"),
+)
+
+
+def _label_box(place: tuple[float, float, str], text: str) -> tuple[float, float, float, float]:
+    """(left, right, bottom, top) [pt] of a 7.5 pt label at ``place``, from its marker."""
+    dx, dy, ha = place
+    length = 4.6 * len(text) + 2.0  # DejaVu Sans at 7.5 pt, with the white halo
+    left = dx if ha == "left" else dx - length
+    return left, left + length, dy - 1.5, dy + 7.5
+
+
+def label_offset(
+    xy: tuple[float, float],
+    text: str,
+    marks: Sequence[tuple[float, float, float]],
+    pt_per_m: float,
+    first: tuple[float, float, str] = LABEL_PLACES[0],
+) -> tuple[float, float, str]:
+    """The first of ``first`` and :data:`LABEL_PLACES` where the label ``text`` of the marker
+    at ``xy`` [m] covers none of ``marks`` ((x [m], y [m], radius [pt]) each); the place
+    farthest from them when every place covers one."""
+    places = [first, *(p for p in LABEL_PLACES if p != first)]
+
+    def clearance(place: tuple[float, float, str]) -> float:
+        left, right, bottom, top = _label_box(place, text)
+        gap = math.inf
+        for mx, my, radius in marks:
+            px = (mx - xy[0]) * pt_per_m
+            py = (my - xy[1]) * pt_per_m
+            nx = min(max(px, left), right)
+            ny = min(max(py, bottom), top)
+            gap = min(gap, math.hypot(px - nx, py - ny) - radius)
+        return gap
+
+    for place in places:
+        if clearance(place) > 0.0:
+            return place
+    return max(places, key=clearance)
+
+
 def map_figure(layers: MapLayers, target: float) -> bytes:
     """Population, the route coloured by risk, the impact footprint, scale bar and north arrow."""
     return figure_png(draw_map(layers, target))
@@ -276,21 +324,36 @@ def draw_map(layers: MapLayers, target: float) -> Any:
     sx, sy = segments[0, 0]
     ex, ey = segments[-1, 1]
     ax.plot([sx], [sy], marker="o", ms=7, mfc="white", mec="black", zorder=6)
+    # the start and end labels on a side of their marker clear of the hotspot numbers, the
+    # highest-risk star and each other (the frame is about ``width`` inches of ``x1 - x0``)
+    pt_per_m = 72.0 * (width - 0.7) / (x1 - x0)
+    marks = [(hx, hy, 8.0) for hx, hy, _ in layers.hotspots_xy]
+    marks.append((layers.worst_xy[0], layers.worst_xy[1], 8.0))
+    start_at = label_offset((sx, sy), "start", marks, pt_per_m)
     ax.annotate(
         "start",
         (sx, sy),
-        xytext=(6, 6),
+        xytext=start_at[:2],
         textcoords="offset points",
+        ha=start_at[2],
         fontsize=7.5,
         zorder=7,
         path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")],
     )
     ax.plot([ex], [ey], marker="s", ms=6, mfc="white", mec="black", zorder=6)
+    start_box = _label_box(start_at, "start")
+    start_centre = (
+        sx + (start_box[0] + start_box[1]) / 2 / pt_per_m,
+        sy + (start_box[2] + start_box[3]) / 2 / pt_per_m,
+    )
+    end_marks = [*marks, (start_centre[0], start_centre[1], 14.0)]
+    end_at = label_offset((ex, ey), "end", end_marks, pt_per_m, first=(6.0, -10.0, "left"))
     ax.annotate(
         "end",
         (ex, ey),
-        xytext=(6, -10),
+        xytext=end_at[:2],
         textcoords="offset points",
+        ha=end_at[2],
         fontsize=7.5,
         zorder=7,
         path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")],
