@@ -93,8 +93,13 @@ def test_the_checker_sees_overflow_lone_headings_and_empty_pages():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
-def test_every_bundled_report_fits_its_pages(config, tmp_path):
+def test_every_bundled_report_fits_its_pages(config, tmp_path, monkeypatch):
     pytest.importorskip("weasyprint")
+    from riskroute.outputs.report import map_figure
+
+    drawn = []  # the map figures the report draws (section 2), kept to check their furniture
+    draw_map = map_figure.draw_map
+    monkeypatch.setattr(map_figure, "draw_map", lambda *a: drawn.append(draw_map(*a)) or drawn[-1])
     sets = ["--set", "simulation.draws=1000"]
     has_map = any(line.startswith("map:") for line in config.read_text().splitlines())
     if has_map:  # a coarse map: its page is laid out the same, at a fifth of the cost
@@ -110,16 +115,10 @@ def test_every_bundled_report_fits_its_pages(config, tmp_path):
     from riskroute.outputs.report.pdf import printable_html
 
     assert layout_problems(printable_html(html)) == []
-    # the map figure of section 2: its legend, scale bar and north arrow off the data
-    from riskroute.config import load_config
-    from riskroute.outputs.report import ReportData, hotspots
-    from riskroute.outputs.report.map_figure import draw_map
-    from riskroute.outputs.report.map_layers import _map_layers
-
-    data = ReportData.from_output_dir(tmp_path, load_config(config))
-    layers = _map_layers(data, hotspots(data))
-    figure = draw_map(layers, float(data.summary["target_fatalities_per_flight_hour"]))
-    assert map_furniture_problems(figure) == []
+    # the map figure of section 2, as the report drew it: its legend, scale bar and north
+    # arrow off the data
+    assert len(drawn) == 1
+    assert map_furniture_problems(drawn[0]) == []
 
 
 def test_a_long_word_in_a_table_stays_on_the_page_in_print():
