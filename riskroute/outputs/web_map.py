@@ -318,12 +318,12 @@ def web_map_data(outcome: Any) -> dict[str, Any]:
 
 def route_web_data(outcome: Any) -> dict[str, Any]:
     """What a fleet's map.html shows of one route (:func:`web_map_data`'s samples without their
-    colours, sample count and step, hotspots and overlays), for
+    colours, sample count and step, hotspots, overlays and SORA volumes), for
     :func:`riskroute.outputs.web_map_pages.fleet_page_data`."""
     data = web_map_data(outcome)
     for sample in data["samples"]:
         del sample["colour"]  # the fleet colours every route on one scale
-    keys = ("samples", "sample_count", "sample_step", "hotspots", "overlays", "tiles")
+    keys = ("samples", "sample_count", "sample_step", "hotspots", "overlays", "tiles", "volumes")
     return {key: data[key] for key in keys}
 
 

@@ -8,8 +8,9 @@ graticule, scale bar and north arrow. A fleet's (:func:`fleet_page_data`) has ev
 route's samples, one switchable layer per route, coloured on one log scale of the fatality rate
 [1/h] with one legend; each sample's popup names its route and gives its share of the route's
 flight and of the fleet's fatalities per year; the fleet's hotspots (the routes' hotspot segments
-ranked by their share of the fleet's yearly risk) and the population and impact density overlays
-of the :data:`FLEET_OVERLAY_ROUTES` largest contributors. Like a run's page it opens offline.
+ranked by their share of the fleet's yearly risk), the population and impact density overlays
+of the :data:`FLEET_OVERLAY_ROUTES` largest contributors, and every route's SORA volumes (one
+layer per band, each feature with its ``route``). Like a run's page it opens offline.
 """
 
 from __future__ import annotations
@@ -138,9 +139,12 @@ def fleet_page_data(totals: dict[str, Any], pages: dict[str, dict[str, Any]]) ->
 
     ranked = [r for r in totals["routes"] if r["status"] == "ok" and r["name"] in pages]
     budget = max(1000, MAX_POINTS // max(1, len(ranked)))  # markers per route
-    routes, hotspots, overlays = [], [], {}
+    routes, hotspots, overlays, volumes = [], [], {}, []
     for row in ranked:
         page = pages[row["name"]]
+        for feature in (page.get("volumes") or {}).get("features", []):  # each route's SORA case
+            properties = feature["properties"] | {"route": row["name"]}
+            volumes.append(feature | {"properties": properties})
         every = max(1, -(-len(page["samples"]) // budget))
         routes.append(
             {
@@ -188,7 +192,7 @@ def fleet_page_data(totals: dict[str, Any], pages: dict[str, dict[str, Any]]) ->
         "sample_step": max((r["sample_step"] for r in routes), default=1),
         "legend": legend,
         "hotspots": hotspots,
-        "volumes": None,
+        "volumes": {"type": "FeatureCollection", "features": volumes} if volumes else None,
         "overlays": overlays,
         "graticule": _graticule(everything or [{"lon": 0.0, "lat": 0.0}]),
         # the routes' tile basemap (--basemap applies to every route): the first one's

@@ -94,8 +94,12 @@
     ["adjacent_area", "ground_risk_buffer", "contingency_volume", "flight_geography"].forEach((band) => {
       const features = data.volumes.features.filter((f) => f.properties.band === band);
       if (!features.length) return;
-      const layer = L.geoJSON(features, { style: Object.assign({ weight: 1.2 }, bandStyle[band]) });
-      layer.bindTooltip("SORA " + band.replace(/_/g, " "), { sticky: true });
+      const label = "SORA " + band.replace(/_/g, " ");
+      const layer = L.geoJSON(features, {
+        style: Object.assign({ weight: 1.2 }, bandStyle[band]),
+        // a fleet's page holds every route's volumes: the tooltip names the route
+        onEachFeature: (f, l) => l.bindTooltip(f.properties.route ? label + ": " + f.properties.route : label, { sticky: true }),
+      });
       volumes[band] = layer;
       overlays["SORA: " + band.replace(/_/g, " ")] = layer.addTo(map);
     });

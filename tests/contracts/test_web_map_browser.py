@@ -229,6 +229,20 @@ def test_the_fleet_page_shows_every_route_with_its_samples(browser, tmp_path):
         for name in routes
     )
     assert 1 <= hotspots <= 10 and stops == 5 and on
+    # every route's SORA volumes, one switchable layer per band, each naming its route
+    bands = browser.execute_script(
+        "const v = window.riskroute.volumes; const out = {};"
+        " Object.entries(v).forEach(([band, layer]) => {"
+        " out[band] = layer.getLayers().map((l) => l.feature.properties.route).sort(); });"
+        " return out;"
+    )
+    assert set(bands) == {
+        "flight_geography",
+        "contingency_volume",
+        "ground_risk_buffer",
+        "adjacent_area",
+    }
+    assert all(names == sorted(routes) for names in bands.values()), bands
     # a sample's popup: its route, and its row of that route's samples.csv
     name = "staten_island"
     table = rows[name]
