@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from riskroute.outputs.report.map_figure import MapLayers, draw_map, label_offset
+from riskroute.outputs.report.map_figure import LABEL_PLACES, MapLayers, draw_map, label_offset
 
 
 def _layers(hotspots: list[tuple[float, float, str]]) -> MapLayers:
@@ -68,11 +68,4 @@ def test_without_a_hotspot_nearby_the_start_label_is_up_and_right():
 def test_the_label_takes_the_clearest_place_when_every_place_is_covered():
     ring = [(np.cos(a) * 3.0, np.sin(a) * 3.0, 30.0) for a in np.linspace(0, 2 * np.pi, 8)]
     place = label_offset((0.0, 0.0), "start", ring, 1.0)
-    assert place in [
-        (6.0, 6.0, "left"),
-        (-6.0, 6.0, "right"),
-        (6.0, -10.0, "left"),
-        (-6.0, -10.0, "right"),
-        (8.0, -2.5, "left"),
-        (-8.0, -2.5, "right"),
-    ]
+    assert place in LABEL_PLACES
