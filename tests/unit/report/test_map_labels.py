@@ -66,6 +66,12 @@ def test_without_a_hotspot_nearby_the_start_label_is_up_and_right():
 
 
 def test_the_label_takes_the_clearest_place_when_every_place_is_covered():
-    ring = [(np.cos(a) * 3.0, np.sin(a) * 3.0, 30.0) for a in np.linspace(0, 2 * np.pi, 8)]
-    place = label_offset((0.0, 0.0), "start", ring, 1.0)
+    """A 40 pt disc on the marker covers every place; the side places (8 pt out) keep the label
+    farthest from its centre (the corner ones reach to 7.5 and 6.5 pt), the first of them wins."""
+    assert all(
+        label_offset((0.0, 0.0), "start", [(0.0, 0.0, 1.0)], 1.0) == LABEL_PLACES[0]
+        for _ in range(1)
+    )  # nothing covered: the first place
+    place = label_offset((0.0, 0.0), "start", [(0.0, 0.0, 40.0)], 1.0)
+    assert place == (8.0, -2.5, "left")
     assert place in LABEL_PLACES
