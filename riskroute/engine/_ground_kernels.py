@@ -8,13 +8,10 @@ draw when the ground is not flat or the sheltering varies (docs/model.md §12):
   between nodes, blended between the sample's two speed nodes;
 * with terrain, H solves ``z_i − H = T(p(H))`` (aircraft elevation minus height of fall = the
   terrain elevation at the impact point ``p(H) = d(H)·course + f_w·w·t(H)``): the first root
-  along the fall, found by marching over the nodes from a lower bound ``z_i − T_max`` and
-  refined by the Illinois variant of regula falsi to |ΔH| < ``tol``; the height of fall is then
-  re-evaluated once at the converged point (``H = z − T(p(H*))``), which is exact on flat
-  ground. The march passes, without evaluating them, the nodes where a bound keeps the fall
-  above the ground (the terrain's largest slope in the sample's footprint times the largest
-  move of any draw's impact point from node to node): the same bracket, the same bits, fewer
-  table-and-terrain look-ups (:func:`_solve_fall`);
+  along the fall, its node interval found by a search on the nodes where the terrain's slope
+  bound proves the root unique and by the march from the lower bound ``z_i − T_max`` elsewhere,
+  then in closed form: within a node interval p(H) moves on a straight segment and the bilinear
+  terrain along it is a quadratic per DEM cell (:mod:`riskroute.engine._terrain_kernels`);
 * with a shelter raster, p_s is the value of the cell the impact lands in, and A_c·P_F is the
   linear interpolation between shelter nodes (exact at a node).
 """
@@ -26,289 +23,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-#: Illinois iterations at most per draw
-MAX_REFINE = 60
-
-
-@njit(cache=True, nogil=True)
-def _locate(nodes, value):
-    """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped)."""
-    n = nodes.shape[0]
-    if n == 1:
-        return 0, 0.0
-    if value <= nodes[0]:
-        return 0, 0.0
-    if value >= nodes[n - 1]:
-        return n - 2, 1.0
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if nodes[mid] <= value:
-            lo = mid
-        else:
-            hi = mid
-    w = (value - nodes[lo]) / (nodes[lo + 1] - nodes[lo])
-    return lo, w
-
-
-@njit(cache=True, nogil=True)
-def _locate_near(nodes, value, hint):
-    """:func:`_locate` that first tries the interval ``hint`` (the same result, no search when
-    ``value`` is in it)."""
-    n = nodes.shape[0]
-    if (
-        n > 1
-        and hint >= 0
-        and hint < n - 1
-        and value > nodes[0]
-        and value < nodes[n - 1]
-        and nodes[hint] <= value
-        and value < nodes[hint + 1]
-    ):
-        return hint, (value - nodes[hint]) / (nodes[hint + 1] - nodes[hint])
-    return _locate(nodes, value)
-
-
-@njit(cache=True, nogil=True)
-def _blend(table, k0, k1, wk, l0, wl, j):
-    """Table value of draw j at the located height (l0, wl), blended over speed rows k0, k1
-    (:func:`_at_height` without the search)."""
-    l1 = l0 if wl == 0.0 else l0 + 1
-    a = np.float64(table[k0, l0, j])
-    b = np.float64(table[k0, l1, j])
-    c = np.float64(table[k1, l0, j])
-    d = np.float64(table[k1, l1, j])
-    return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
-
-
-@njit(cache=True, nogil=True)
-def _at_height(table, k0, k1, wk, heights, value, j):
-    """Table value of draw j at height of fall ``value``, blended over speed rows k0, k1."""
-    l0, wl = _locate(heights, value)
-    l1 = l0 if wl == 0.0 else l0 + 1
-    a = np.float64(table[k0, l0, j])
-    b = np.float64(table[k0, l1, j])
-    c = np.float64(table[k1, l0, j])
-    d = np.float64(table[k1, l1, j])
-    return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
-
-
-@njit(cache=True, nogil=True)
-def _at_node(table, k0, k1, wk, node, j):
-    """Table value of draw j at height node l, blended over speed rows k0, k1."""
-    return (1.0 - wk) * np.float64(table[k0, node, j]) + wk * np.float64(table[k1, node, j])
-
-
-@njit(cache=True, nogil=True)
-def _terrain(dem, width, height, col, row):
-    """Bilinear terrain elevation at fractional pixel (col, row) of the window; NaN off it or
-    next to nodata. Cell values are at cell centres (col + 0.5, row + 0.5)."""
-    if not (col >= 0.0 and row >= 0.0 and col < width and row < height):
-        return math.nan
-    x = col - 0.5
-    y = row - 0.5
-    if width == 1:
-        x = 0.0
-    if height == 1:
-        y = 0.0
-    x = min(max(x, 0.0), width - 1.0)
-    y = min(max(y, 0.0), height - 1.0)
-    i0 = min(int(x), max(width - 2, 0))
-    r0 = min(int(y), max(height - 2, 0))
-    i1 = min(i0 + 1, width - 1)
-    r1 = min(r0 + 1, height - 1)
-    u = x - i0
-    v = y - r0
-    z00 = dem[r0 * width + i0]
-    z01 = dem[r0 * width + i1]
-    z10 = dem[r1 * width + i0]
-    z11 = dem[r1 * width + i1]
-    if u == 0.0 and v == 0.0:
-        return z00
-    return (1.0 - v) * ((1.0 - u) * z00 + u * z01) + v * ((1.0 - u) * z10 + u * z11)
-
-
-@njit(cache=True, nogil=True)
-def _fall_gap(distance, fall_time, a0, a1, w, l0, wl, j, ce, cn, we, wn, z, h, dem, geo):
-    """``g(H) = z − H − T(p(H))`` of draw j at the located height ``h`` (NaN off the DEM)."""
-    dd = _blend(distance, a0, a1, w, l0, wl, j)
-    tt = _blend(fall_time, a0, a1, w, l0, wl, j)
-    e = dd * ce + we * tt
-    nn = dd * cn + wn * tt
-    ter = _terrain(
-        dem,
-        int(geo[6]),
-        int(geo[7]),
-        geo[0] + geo[2] * e + geo[3] * nn,
-        geo[1] + geo[4] * e + geo[5] * nn,
-    )
-    return z - h - ter, ter
-
-
-@njit(cache=True, nogil=True)
-def _solve_fall(
-    heights,
-    distance,
-    fall_time,
-    a0,
-    a1,
-    w,
-    j,
-    ce,
-    cn,
-    we,
-    wn,
-    z,
-    h_lo,
-    dem,
-    geo,
-    cum,
-    can_skip,
-    skip_top,
-    tol,
-):
-    """Height of fall of draw j (docs/model.md §12.1) and whether it was found.
-
-    The march over the nodes from ``h_lo``, the Illinois refinement in the bracket and the
-    fixed-point step at the converged point, as described in the module docstring. With
-    ``can_skip``, ``cum`` bounds how fast ``g`` can fall from node to node (``g(H_m) ≥ g(H_b)
-    − (cum[m] − cum[b])``, valid up to node ``skip_top``, whose falls stay within the footprint
-    the bound was taken over): nodes where that bound keeps ``g`` positive are not evaluated, and
-    the node before the first ``g ≤ 0`` is evaluated for the bracket, so the bracket, the
-    refinement and the result are those of the march over every node.
-    """
-    n_heights = heights.shape[0]
-    margin = 1e-3
-    l_start, wl = _locate(heights, h_lo)
-    g_lo, ter = _fall_gap(
-        distance, fall_time, a0, a1, w, l_start, wl, j, ce, cn, we, wn, z, h_lo, dem, geo
-    )
-    if ter != ter:
-        return 0.0, False
-    h_hi = h_lo
-    g_hi = g_lo
-    found = g_lo <= 0.0
-    node = l_start + 1
-    base = l_start
-    while not found and node < n_heights:
-        if can_skip:
-            m = node
-            while m < n_heights and m <= skip_top and g_lo - (cum[m] - cum[base]) > margin:
-                m += 1
-            if m >= n_heights:
-                return 0.0, False  # no node meets the terrain (as the march finds)
-            if m > node:
-                g_m, ter = _fall_gap(
-                    distance,
-                    fall_time,
-                    a0,
-                    a1,
-                    w,
-                    m,
-                    0.0,
-                    j,
-                    ce,
-                    cn,
-                    we,
-                    wn,
-                    z,
-                    heights[m],
-                    dem,
-                    geo,
-                )
-                if ter != ter:
-                    return 0.0, False
-                if g_m > 0.0:
-                    h_lo = heights[m]
-                    g_lo = g_m
-                    base = m
-                    node = m + 1
-                    continue
-                g_b, ter = _fall_gap(
-                    distance,
-                    fall_time,
-                    a0,
-                    a1,
-                    w,
-                    m - 1,
-                    0.0,
-                    j,
-                    ce,
-                    cn,
-                    we,
-                    wn,
-                    z,
-                    heights[m - 1],
-                    dem,
-                    geo,
-                )
-                if ter == ter and g_b > 0.0:
-                    h_lo = heights[m - 1]
-                    g_lo = g_b
-                    h_hi = heights[m]
-                    g_hi = g_m
-                    node = m
-                    found = True
-                    break
-                can_skip = False  # the bound did not hold: march every node from here
-        hh = heights[node]
-        g, ter = _fall_gap(
-            distance, fall_time, a0, a1, w, node, 0.0, j, ce, cn, we, wn, z, hh, dem, geo
-        )
-        if ter != ter:
-            return 0.0, False
-        if g <= 0.0:
-            found = True
-            h_hi = hh
-            g_hi = g
-            break
-        h_lo = hh
-        g_lo = g
-        base = node
-        node += 1
-    if not found:
-        return 0.0, False
-    hint = node - 1
-    root = h_hi
-    if g_hi < 0.0 and h_hi > h_lo:
-        # Illinois on [h_lo (g > 0), h_hi (g < 0)], inside node interval ``hint``
-        side = 0
-        for _it in range(MAX_REFINE):
-            hm = h_hi - g_hi * (h_hi - h_lo) / (g_hi - g_lo)
-            lm, wm = _locate_near(heights, hm, hint)
-            gm, ter = _fall_gap(
-                distance, fall_time, a0, a1, w, lm, wm, j, ce, cn, we, wn, z, hm, dem, geo
-            )
-            if ter != ter:
-                return 0.0, False
-            root = hm
-            if gm == 0.0 or h_hi - h_lo < tol:
-                break
-            if gm > 0.0:
-                h_lo = hm
-                g_lo = gm
-                if side == 1:
-                    g_hi *= 0.5
-                side = 1
-            else:
-                h_hi = hm
-                g_hi = gm
-                if side == -1:
-                    g_lo *= 0.5
-                side = -1
-            if abs(gm) < 1e-9:
-                break
-    # one fixed-point step at the converged point: H = z − T(p(H*))
-    lr, wr = _locate_near(heights, root, hint)
-    _g, ter = _fall_gap(
-        distance, fall_time, a0, a1, w, lr, wr, j, ce, cn, we, wn, z, root, dem, geo
-    )
-    if ter != ter:
-        return 0.0, False
-    if z - ter > 0.0:
-        return z - ter, True
-    return root, True
+from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, terrain_falls
 
 
 @njit(cache=True, parallel=True, nogil=True)
@@ -344,7 +59,7 @@ def ground_rows(
     sh_col,
     sh_row,
     sh_jac,
-    tol,  # Illinois tolerance on H [m]
+    tol,  # bisection tolerance on H where the closed form does not apply [m]
 ):
     """Return ``(dist, time, harm, fall_height, terrain_lost, shelter_lost)``, (n, N) and (n,).
 
@@ -354,7 +69,6 @@ def ground_rows(
     """
     n = agl.shape[0]
     n_draws = wind_east.shape[0]
-    n_heights = heights.shape[0]
     n_shelter = shelter_nodes.shape[0]
     with_terrain = dem.shape[0] > 0
     with_shelter = shelter.shape[0] > 0
@@ -373,11 +87,9 @@ def ground_rows(
         fw = wind_factor[i]
         lost_here = 0
         s_lost_here = 0
-        geo = np.empty(8)
-        cum = np.zeros(n_heights)
-        can_skip = False
-        h_start = 0.0
+        nodes = np.full(n_draws if with_terrain else 0, -1, dtype=np.int64)
         if with_terrain:
+            geo = np.empty(8)
             geo[0] = dem_col[i]
             geo[1] = dem_row[i]
             geo[2] = dem_jac[i, 0, 0]
@@ -386,49 +98,25 @@ def ground_rows(
             geo[5] = dem_jac[i, 1, 1]
             geo[6] = dem_width
             geo[7] = dem_height
-            # g(H) = z − H − T(p(H)); g(0) > 0 (the sample is above the ground)
-            h_start = max(0.0, elevation[i] - dem_max[i])
-            can_skip = dem_slope[i] < math.inf
-            if can_skip:
-                scale = dem_slope[i] * max(fw, 1.0)
-                for node in range(n_heights - 1):
-                    step = max(node_step[a0, node], node_step[a1, node])
-                    cum[node + 1] = cum[node] + (heights[node + 1] - heights[node]) + scale * step
+            lost_here = terrain_falls(
+                heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
+                elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
+                tol, out_fall[i], nodes,
+            )  # fmt: skip
+        else:
+            out_fall[i, :] = agl[i]
+        l_flat, w_flat = _locate(heights, agl[i])
         for j in range(n_draws):
             we = fw * wind_east[j]
             wn = fw * wind_north[j]
-            fall = agl[i]
+            lf = l_flat
+            wf = w_flat
             if with_terrain:
-                fall, found = _solve_fall(
-                    heights,
-                    distance,
-                    fall_time,
-                    a0,
-                    a1,
-                    w,
-                    j,
-                    ce,
-                    cn,
-                    we,
-                    wn,
-                    elevation[i],
-                    h_start,
-                    dem,
-                    geo,
-                    cum,
-                    can_skip,
-                    skip_top[i],
-                    tol,
-                )
-                if not found:
-                    lost_here += 1
-                    fall = agl[i]
-            lf, wf = _locate(heights, fall)
+                lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
             dd = _blend(distance, a0, a1, w, lf, wf, j)
             tt = _blend(fall_time, a0, a1, w, lf, wf, j)
             out_d[i, j] = dd
             out_t[i, j] = tt
-            out_fall[i, j] = fall
             s_index = 0
             s_weight = 0.0
             if with_shelter:

@@ -1,0 +1,562 @@
+"""Compiled height of fall of one draw on the terrain (numba), for the ground step's kernel.
+
+A draw's height of fall H solves ``g(H) = z − H − T(p(H)) = 0`` (docs/model.md §12.1): z the
+aircraft's elevation, T the bilinear terrain, p(H) the impact point of a fall of height H. Its
+impact distance d(H) and fall time t(H) are the linear interpolation of the tables between height
+nodes (docs/model.md §12.2), so inside a node interval p(H) moves on a straight segment, and along
+a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:func:`solve_fall`):
+
+* **the bracket**, the node interval whose upper node is the first with ``g ≤ 0``: where the
+  terrain's slope bound proves g strictly decreasing over every node the fall can reach (the
+  bound times the largest move of any draw's impact point from node to node below the nodes'
+  spacing), the root is unique and :func:`_node_search` finds its interval by regula falsi on
+  the nodes from the previous draw's interval (two or three table-and-terrain look-ups);
+  otherwise :func:`_march` marches over the nodes from the lower bound ``z − T_max``, passing the
+  nodes where the bound keeps g positive;
+* **the root**: the smallest root of the quadratic of each DEM cell the segment crosses, in order
+  along it (:func:`_segment_root`, the numerically stable formula): no iteration and no further
+  table read; a segment that reaches the window's outer half-cells (where :func:`_terrain`
+  clamps) is bisected instead (:func:`_bisect_root`);
+* **the fall height** ``H = z − T(p(H*))`` at the root H* (exact on flat ground, where the root
+  is ``z − T``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _locate(nodes, value):
+    """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped)."""
+    n = nodes.shape[0]
+    if n == 1:
+        return 0, 0.0
+    if value <= nodes[0]:
+        return 0, 0.0
+    if value >= nodes[n - 1]:
+        return n - 2, 1.0
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if nodes[mid] <= value:
+            lo = mid
+        else:
+            hi = mid
+    w = (value - nodes[lo]) / (nodes[lo + 1] - nodes[lo])
+    return lo, w
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _locate_near(nodes, value, hint):
+    """:func:`_locate` that first tries the interval ``hint`` (the same result, no search when
+    ``value`` is in it)."""
+    n = nodes.shape[0]
+    if (
+        n > 1
+        and hint >= 0
+        and hint < n - 1
+        and value > nodes[0]
+        and value < nodes[n - 1]
+        and nodes[hint] <= value
+        and value < nodes[hint + 1]
+    ):
+        return hint, (value - nodes[hint]) / (nodes[hint + 1] - nodes[hint])
+    return _locate(nodes, value)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _blend(table, k0, k1, wk, l0, wl, j):
+    """Table value of draw j at the located height (l0, wl), blended over speed rows k0, k1."""
+    l1 = l0 if wl == 0.0 else l0 + 1
+    a = np.float64(table[k0, l0, j])
+    b = np.float64(table[k0, l1, j])
+    c = np.float64(table[k1, l0, j])
+    d = np.float64(table[k1, l1, j])
+    return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _at_node(table, k0, k1, wk, node, j):
+    """Table value of draw j at height node l, blended over speed rows k0, k1 (the bits of
+    :func:`_blend` at weight 0)."""
+    return (1.0 - wk) * np.float64(table[k0, node, j]) + wk * np.float64(table[k1, node, j])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _terrain(dem, width, height, col, row):
+    """Bilinear terrain elevation at fractional pixel (col, row) of the window; NaN off it or
+    next to nodata. Cell values are at cell centres (col + 0.5, row + 0.5)."""
+    if not (col >= 0.0 and row >= 0.0 and col < width and row < height):
+        return math.nan
+    x = col - 0.5
+    y = row - 0.5
+    if width == 1:
+        x = 0.0
+    if height == 1:
+        y = 0.0
+    x = min(max(x, 0.0), width - 1.0)
+    y = min(max(y, 0.0), height - 1.0)
+    i0 = min(int(x), max(width - 2, 0))
+    r0 = min(int(y), max(height - 2, 0))
+    i1 = min(i0 + 1, width - 1)
+    r1 = min(r0 + 1, height - 1)
+    u = x - i0
+    v = y - r0
+    z00 = dem[r0 * width + i0]
+    z01 = dem[r0 * width + i1]
+    z10 = dem[r1 * width + i0]
+    z11 = dem[r1 * width + i1]
+    if u == 0.0 and v == 0.0:
+        return z00
+    return (1.0 - v) * ((1.0 - u) * z00 + u * z01) + v * ((1.0 - u) * z10 + u * z11)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _gap_at(distance, fall_time, a0, a1, w, l0, wl, j, ce, cn, we, wn, z, h, dem, geo):
+    """``g(H) = z − H − T(p(H))`` of draw j at the located height ``h`` (NaN off the DEM) and
+    the impact point's pixel (col, row)."""
+    if wl == 0.0:
+        dd = _at_node(distance, a0, a1, w, l0, j)
+        tt = _at_node(fall_time, a0, a1, w, l0, j)
+    else:
+        dd = _blend(distance, a0, a1, w, l0, wl, j)
+        tt = _blend(fall_time, a0, a1, w, l0, wl, j)
+    e = dd * ce + we * tt
+    nn = dd * cn + wn * tt
+    col = geo[0] + geo[2] * e + geo[3] * nn
+    row = geo[1] + geo[4] * e + geo[5] * nn
+    return z - h - _terrain(dem, int(geo[6]), int(geo[7]), col, row), col, row
+
+
+#: :func:`_gap_at` as a call, for the march (the rarer path: compiled once, not inlined thrice)
+_gap_called = njit(cache=True, nogil=True)(_gap_at.py_func)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def quadratic_first_root(ga, gb, gc, span):
+    """Smallest σ in [0, ``span``] with ``ga + gb·σ + gc·σ² = 0``; −1 where there is none.
+
+    ``ga ≤ 0`` is a root at 0. The roots come from the numerically stable form
+    ``q = −(gb + sign(gb)·√(gb² − 4·ga·gc)) / 2``, roots ``q / gc`` and ``ga / q`` (no
+    cancellation between ``gb`` and the square root); ``gc = 0`` is the linear root.
+    """
+    if ga <= 0.0:
+        return 0.0
+    if gc == 0.0:
+        if gb < 0.0:
+            r = -ga / gb
+            if r <= span:
+                return r
+        return -1.0
+    disc = gb * gb - 4.0 * ga * gc
+    if disc < 0.0:
+        return -1.0
+    q = -0.5 * (gb + math.copysign(math.sqrt(disc), gb))
+    r1 = q / gc
+    r2 = ga / q
+    lo = min(r1, r2)
+    hi = max(r1, r2)
+    if lo >= 0.0 and lo <= span:
+        return lo
+    if hi >= 0.0 and hi <= span:
+        return hi
+    return -1.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def segment_root(dem, width, height, ca, ra, cb, rb, z, h_l, dh, s0):
+    """First root of ``g(s) = z − (h_l + s·dh) − T(P(s))`` for s in [``s0``, 1], the impact point
+    ``P(s) = (ca, ra) + s·(cb − ca, rb − ra)`` [pixel] on a segment, T the bilinear terrain.
+
+    Returns ``(s, T(P(s)), status)``: status 0 a root, 1 nodata met before any root, 2 the
+    segment leaves the window's interior (where :func:`_terrain` clamps; bisect instead), 3 no
+    root on the segment (the caller's bracket says there is one at the end: rounding).
+    The cells the segment crosses are visited in order along it; in each, T is
+    ``t0 + t1·σ + t2·σ²`` in σ = s − (the cell's entry), so g is a quadratic whose smallest root
+    in the cell is :func:`quadratic_first_root`'s.
+    """
+    x0 = ca - 0.5
+    y0 = ra - 0.5
+    dx = cb - ca
+    dy = rb - ra
+    s = s0
+    xs = x0 + s * dx
+    ys = y0 + s * dy
+    x1 = x0 + dx
+    y1 = y0 + dy
+    w_top = width - 1.0
+    h_top = height - 1.0
+    if not (
+        width >= 2
+        and height >= 2
+        and xs >= 0.0
+        and xs <= w_top
+        and x1 >= 0.0
+        and x1 <= w_top
+        and ys >= 0.0
+        and ys <= h_top
+        and y1 >= 0.0
+        and y1 <= h_top
+    ):
+        return s, math.nan, 2
+    ix = min(int(xs), width - 2)
+    iy = min(int(ys), height - 2)
+    for _cell in range(2 * (width + height)):
+        sx = math.inf
+        sy = math.inf
+        if dx > 0.0:
+            sx = (ix + 1.0 - x0) / dx
+        elif dx < 0.0:
+            sx = (ix - x0) / dx
+        if dy > 0.0:
+            sy = (iy + 1.0 - y0) / dy
+        elif dy < 0.0:
+            sy = (iy - y0) / dy
+        s_exit = min(sx, sy, 1.0)
+        k = iy * width + ix
+        z00 = dem[k]
+        z01 = dem[k + 1]
+        z10 = dem[k + width]
+        z11 = dem[k + width + 1]
+        if not (z00 == z00 and z01 == z01 and z10 == z10 and z11 == z11):
+            return s, math.nan, 1
+        u = x0 + s * dx - ix
+        v = y0 + s * dy - iy
+        a = z01 - z00
+        b = z10 - z00
+        c = z00 - z01 - z10 + z11
+        t0 = z00 + a * u + b * v + c * u * v
+        t1 = a * dx + b * dy + c * (u * dy + v * dx)
+        t2 = c * dx * dy
+        sigma = quadratic_first_root(z - (h_l + s * dh) - t0, -dh - t1, -t2, max(s_exit - s, 0.0))
+        if sigma >= 0.0:
+            return s + sigma, t0 + sigma * (t1 + sigma * t2), 0
+        if s_exit >= 1.0:
+            break
+        if sx <= sy:
+            ix += 1 if dx > 0.0 else -1
+        if sy <= sx:
+            iy += 1 if dy > 0.0 else -1
+        if ix < 0 or iy < 0 or ix > width - 2 or iy > height - 2:
+            break
+        s = s_exit
+    return 1.0, math.nan, 3
+
+
+@njit(cache=True, nogil=True)
+def _bisect_root(dem, width, height, ca, ra, cb, rb, z, h_l, dh, s0, tol):
+    """A root of g on the segment of :func:`segment_root` by bisection of [s0, 1] to ``tol``
+    [m] in H (g(s0) > 0 ≥ g(1)); ``(s, T(P(s)))``, T NaN where the fall met nodata."""
+    lo = s0
+    hi = 1.0
+    for _it in range(200):
+        if (hi - lo) * dh <= tol:
+            break
+        mid = 0.5 * (lo + hi)
+        ter = _terrain(dem, width, height, ca + mid * (cb - ca), ra + mid * (rb - ra))
+        if ter != ter:
+            return mid, ter
+        if z - (h_l + mid * dh) - ter > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi, _terrain(dem, width, height, ca + hi * (cb - ca), ra + hi * (rb - ra))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _interval_in(heights, value, lo, hi):
+    """Node interval l in [lo, hi − 1] with ``heights[l] ≤ value < heights[l + 1]`` (clamped)."""
+    if value <= heights[lo]:
+        return lo
+    if value >= heights[hi]:
+        return hi - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if heights[mid] <= value:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _node_search(
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, lo, hi, guess, slope
+):
+    """Bracket of the root where g is strictly decreasing over the nodes ``lo`` … ``hi`` (g > 0
+    at ``lo``, expected ≤ 0 at ``hi``): the node interval [l, l + 1] with g(l) > 0 ≥ g(l + 1),
+    by regula falsi on the nodes from ``guess`` (``slope`` estimates dg/dH before two nodes are
+    known), both ends evaluated.
+
+    Returns ``(l, g_l, col_l, row_l, g_l1, col_l1, row_l1, status)``: status 0 found, 1 nodata,
+    2 g(hi) > 0 (the root is above ``hi``; then l = hi and its values are in the first four).
+    """
+    lo_known = False
+    hi_known = False
+    g_lo = 0.0
+    c_lo = 0.0
+    r_lo = 0.0
+    g_hi = 0.0
+    c_hi = 0.0
+    r_hi = 0.0
+    c = min(max(guess, lo), hi)
+    for it in range(heights.shape[0] + 2):
+        g, col, row = _gap_at(
+            distance, fall_time, a0, a1, w, c, 0.0, j, ce, cn, we, wn, z, heights[c], dem, geo
+        )
+        if g != g:
+            return c, g, col, row, g, col, row, 1
+        # the lower end, proven positive, is taken whatever its sign (0 = a root at the node)
+        below = g > 0.0 or (c == lo and not lo_known)
+        if below:
+            lo = c
+            g_lo = g
+            c_lo = col
+            r_lo = row
+            lo_known = True
+            if c == hi:
+                return c, g, col, row, g, col, row, 2
+        else:
+            hi = c
+            g_hi = g
+            c_hi = col
+            r_hi = row
+            hi_known = True
+        if hi - lo <= 1:
+            if not lo_known:
+                c = lo
+                continue
+            if not hi_known:
+                c = hi
+                continue
+            break
+        if lo_known and hi_known:
+            estimate = heights[lo] + g_lo * (heights[hi] - heights[lo]) / (g_lo - g_hi)
+        elif lo_known:
+            estimate = heights[lo] - g_lo / slope
+        else:
+            estimate = heights[hi] - g_hi / slope
+        node = _interval_in(heights, estimate, lo, hi)
+        c = node + 1 if below else node
+        if it >= 4:
+            c = (lo + hi) // 2  # regula falsi slow: bisect the nodes
+        c = min(max(c, lo + 1), hi - 1)
+    return lo, g_lo, c_lo, r_lo, g_hi, c_hi, r_hi, 0
+
+
+@njit(cache=True, nogil=True)
+def _march(
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g_lo, known, c_lo, r_lo, base,
+    dem, geo, cum, can_skip, skip_top,
+):  # fmt: skip
+    """First node with g ≤ 0 above ``base`` (g = ``g_lo`` > 0 at a height in node interval
+    ``base``; ``known``: at node ``base`` itself, its pixel ``c_lo``, ``r_lo``), marching over the
+    nodes; with ``can_skip`` the nodes where
+    ``g_lo − (cum[m] − cum[base]) > 10⁻³`` m keeps g positive (valid up to ``skip_top``) are
+    passed without evaluating them, and the node before the first ``g ≤ 0`` is evaluated, so the
+    node found is that of the march over every node.
+
+    Returns ``(node, g_node, col, row, lower_known, g_lower, col_lower, row_lower, status)``:
+    the lower values are node − 1's where it was evaluated; status 0 found, 1 nodata, 2 no node
+    meets the terrain.
+    """
+    n_heights = heights.shape[0]
+    margin = 1e-3
+    node = base + 1
+    while node < n_heights:
+        if can_skip:
+            m = node
+            while m < n_heights and m <= skip_top and g_lo - (cum[m] - cum[base]) > margin:
+                m += 1
+            if m >= n_heights:
+                break
+            if m > node:
+                g_m, c_m, r_m = _gap_called(
+                    distance, fall_time, a0, a1, w, m, 0.0, j, ce, cn, we, wn, z, heights[m], dem,
+                    geo,
+                )  # fmt: skip
+                if g_m != g_m:
+                    return m, g_m, c_m, r_m, False, g_lo, c_lo, r_lo, 1
+                if g_m > 0.0:
+                    g_lo = g_m
+                    c_lo = c_m
+                    r_lo = r_m
+                    known = True
+                    base = m
+                    node = m + 1
+                    continue
+                g_b, c_b, r_b = _gap_called(
+                    distance, fall_time, a0, a1, w, m - 1, 0.0, j, ce, cn, we, wn, z,
+                    heights[m - 1], dem, geo,
+                )  # fmt: skip
+                if g_b == g_b and g_b > 0.0:
+                    return m, g_m, c_m, r_m, True, g_b, c_b, r_b, 0
+                can_skip = False  # the bound did not hold: march every node from here
+        g, col, row = _gap_called(
+            distance, fall_time, a0, a1, w, node, 0.0, j, ce, cn, we, wn, z, heights[node], dem, geo
+        )
+        if g != g:
+            return node, g, col, row, False, g_lo, c_lo, r_lo, 1
+        if g <= 0.0:
+            return node, g, col, row, known and base == node - 1, g_lo, c_lo, r_lo, 0
+        g_lo = g
+        c_lo = col
+        r_lo = row
+        known = True
+        base = node
+        node += 1
+    return node, 0.0, 0.0, 0.0, False, g_lo, c_lo, r_lo, 2
+
+
+@njit(cache=True, nogil=True)
+def _march_bracket(
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
+    can_skip, skip_top,
+):  # fmt: skip
+    """Bracket of the first root by :func:`_march` from the lower bound ``h_start``.
+
+    Returns ``(l, s0, g_l, col_l, row_l, g_l1, col_l1, row_l1, status)``: the node interval l,
+    the bracket's start in it (the lower bound's weight where the bracket starts there, else 0),
+    g and the pixel at nodes l and l + 1; status 0 found, 1 lost (nodata, off the window, or no
+    node meets the terrain), 3 the root is ``h_start`` itself (g there in ``g_l``).
+    """
+    l_start, wl = _locate(heights, h_start)
+    g0, c0, r0 = _gap_called(
+        distance, fall_time, a0, a1, w, l_start, wl, j, ce, cn, we, wn, z, h_start, dem, geo
+    )
+    if g0 != g0:
+        return l_start, 0.0, g0, c0, r0, g0, c0, r0, 1
+    if g0 <= 0.0:
+        return l_start, 0.0, g0, c0, r0, g0, c0, r0, 3
+    node, g_u, c_u, r_u, known, g_l, c_l, r_l, status = _march(
+        heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g0, wl == 0.0, c0, r0,
+        l_start, dem, geo, cum, can_skip, skip_top,
+    )  # fmt: skip
+    lb = node - 1
+    if status != 0:
+        return lb, 0.0, g_l, c_l, r_l, g_u, c_u, r_u, 1
+    s0 = wl if lb == l_start else 0.0
+    if not known:
+        g_l, c_l, r_l = _gap_called(
+            distance, fall_time, a0, a1, w, lb, 0.0, j, ce, cn, we, wn, z, heights[lb], dem, geo
+        )
+        if g_l != g_l:
+            return lb, 0.0, g_l, c_l, r_l, g_u, c_u, r_u, 1
+    return lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def solve_fall(
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, l_start, dem, geo,
+    cum, can_skip, skip_top, monotone, guess, slope, tol,
+):  # fmt: skip
+    """Height of fall of draw j (docs/model.md §12.1), as the module docstring says.
+
+    ``h_start`` is the lower bound ``max(0, z − T_max)`` (in node interval ``l_start``); ``cum``,
+    ``can_skip`` and ``skip_top`` the march's slope bound (:func:`_march`); ``monotone``: g is
+    proven strictly decreasing over the nodes ``l_start`` … ``skip_top`` (then
+    :func:`_node_search` from the node ``guess`` with ``slope`` ≈ dg/dH); ``tol`` [m] the
+    bisection's tolerance where the closed form does not apply. Returns ``(fall, found, l,
+    slope)``: the fall height [m], whether the fall met the terrain inside the window without
+    nodata, and the bracket's node interval and secant dg/dH (the next draw's ``guess`` and
+    ``slope``).
+    """
+    s0 = 0.0
+    if monotone:
+        top = min(skip_top, heights.shape[0] - 1)
+        lb, g_l, c_l, r_l, g_u, c_u, r_u, status = _node_search(
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start, top,
+            guess, slope,
+        )  # fmt: skip
+        if status == 1:
+            return 0.0, False, guess, slope
+        if status == 2:  # above the bound's reach (the terrain lower than its minimum): march
+            node, g_u, c_u, r_u, _known, g_l, c_l, r_l, status = _march(
+                heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g_l, True, c_l,
+                r_l, lb, dem, geo, cum, False, top,
+            )  # fmt: skip
+            if status != 0:
+                return 0.0, False, guess, slope
+            lb = node - 1
+    else:
+        lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
+            can_skip, skip_top,
+        )  # fmt: skip
+        if status == 1:
+            return 0.0, False, guess, slope
+        if status == 3:  # the fall meets the terrain at the lower bound itself
+            ter = z - h_start - g_l
+            return (z - ter if z - ter > 0.0 else h_start), True, lb, slope
+    h_l = heights[lb]
+    dh = heights[lb + 1] - h_l
+    width = int(geo[6])
+    height = int(geo[7])
+    s, ter, status = segment_root(dem, width, height, c_l, r_l, c_u, r_u, z, h_l, dh, s0)
+    if status == 2:
+        s, ter = _bisect_root(dem, width, height, c_l, r_l, c_u, r_u, z, h_l, dh, s0, tol)
+    elif status == 3:
+        ter = z - heights[lb + 1] - g_u
+    if ter != ter:
+        return 0.0, False, guess, slope
+    secant = (g_u - g_l) / dh
+    if not secant < 0.0:
+        secant = slope
+    if z - ter > 0.0:
+        return z - ter, True, lb, secant
+    return h_l + s * dh, True, lb, secant
+
+
+@njit(cache=True, nogil=True)
+def terrain_falls(
+    heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north, z, agl, dem, geo,
+    t_max, slope_bound, skip_top, node_step, tol, falls, nodes,
+):  # fmt: skip
+    """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where the fall is
+    lost) and its node interval into ``nodes`` (−1 where lost); returns the count lost.
+
+    ``z`` the aircraft's elevation, ``t_max`` the highest terrain in the sample's footprint box,
+    ``slope_bound`` the bound on the terrain's slope there [m/m] (inf: none), ``skip_top`` the
+    highest node whose falls stay in that box, ``node_step`` (K, L) the largest move of any
+    draw's impact point from node to node [m] (docs/model.md §12.1). One call per sample: the
+    draws' loop and its look-ups are compiled into one function.
+    """
+    n_heights = heights.shape[0]
+    # g(H) = z − H − T(p(H)); g(0) > 0 (the sample is above the ground), no root below h_start
+    h_start = max(0.0, z - t_max)
+    l_start = _locate(heights, h_start)[0]
+    cum = np.zeros(n_heights)
+    can_skip = slope_bound < math.inf
+    monotone = can_skip and min(skip_top, n_heights - 1) > l_start
+    if can_skip:
+        # g falls by at most cum[m] − cum[l] from node l to m, and strictly from node to node
+        # where the terrain's rise along the fall is bounded below the nodes' spacing
+        scale = slope_bound * max(fw, 1.0)
+        for node in range(n_heights - 1):
+            step = max(node_step[a0, node], node_step[a1, node])
+            spacing = heights[node + 1] - heights[node]
+            cum[node + 1] = cum[node] + spacing + scale * step
+            if l_start <= node < skip_top and not scale * step < spacing:
+                monotone = False
+    guess = _locate(heights, agl)[0]
+    slope = -1.0
+    lost = 0
+    for j in range(wind_east.shape[0]):
+        fall, found, guess, slope = solve_fall(
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, fw * wind_east[j],
+            fw * wind_north[j], z, h_start, l_start, dem, geo, cum, can_skip, skip_top, monotone,
+            guess, slope, tol,
+        )  # fmt: skip
+        if found:
+            falls[j] = fall
+            nodes[j] = guess
+        else:
+            lost += 1
+            falls[j] = agl
+            nodes[j] = -1
+    return lost
