@@ -14,6 +14,10 @@ draw when the ground is not flat or the sheltering varies (docs/model.md §12):
   terrain along it is a quadratic per DEM cell (:mod:`riskroute.engine._terrain_kernels`);
 * with a shelter raster, p_s is the value of the cell the impact lands in, and A_c·P_F is the
   linear interpolation between shelter nodes (exact at a node).
+
+numba's cache of :func:`ground_rows` holds the code of the terrain kernels it calls and is
+renewed only when this file changes: after editing ``_terrain_kernels.py``, delete
+``riskroute/engine/__pycache__/_ground_kernels.*.nb*`` (or touch this file).
 """
 
 from __future__ import annotations

@@ -134,7 +134,7 @@ def _gap_at(distance, fall_time, a0, a1, w, l0, wl, j, ce, cn, we, wn, z, h, dem
 
 
 #: :func:`_gap_at` as a call, for the march (the rarer path: compiled once, not inlined thrice)
-_gap_called = njit(cache=True, nogil=True)(_gap_at.py_func)
+_gap_called = njit(cache=True, nogil=True)(getattr(_gap_at, "py_func", _gap_at))
 
 
 @njit(cache=True, nogil=True, inline="always")

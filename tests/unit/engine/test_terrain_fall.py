@@ -127,9 +127,11 @@ def test_the_quadratic_roots_are_the_stable_ones():
     assert abs(textbook - exact) / exact > 1e-3
 
 
-def kernel_case(dem, agl, n_draws=150, seed=2, slope=True):
+def kernel_case(dem, agl, n_draws=150, seed=2, slope=True, col0=None, course=(1.0, 0.0), wind=2.0):
     """ground_rows on synthetic tables (K = 1, 2 m height nodes) over ``dem`` (10 m cells, the
-    sample at the window's centre, course east, a light wind); with the brute-force reference."""
+    sample at the window's centre or at column ``col0``, the course's unit vector ``course``
+    (east, north), a wind of std ``wind`` [m/s]); with the brute-force reference (the terrain
+    clamped at the window's outer half-cells, as the product's is)."""
     rng = np.random.default_rng(seed)
     rows, cols = dem.shape
     heights = np.arange(0.0, 240.001, 2.0)
@@ -137,9 +139,10 @@ def kernel_case(dem, agl, n_draws=150, seed=2, slope=True):
     stretch = 1.0 + 0.05 * rng.standard_normal(n_draws)
     fall_time = (np.sqrt(2.0 * heights[:, None] / 9.81) * stretch[None, :]).astype(np.float32)
     distance = (0.9 * vx[None, :] * fall_time).astype(np.float32)
-    wind_east = rng.normal(0.0, 2.0, n_draws)
-    wind_north = rng.normal(0.0, 2.0, n_draws)
-    col0, row0 = cols / 2.0, rows / 2.0
+    wind_east = rng.normal(0.0, wind, n_draws)
+    wind_north = rng.normal(0.0, wind, n_draws)
+    row0 = rows / 2.0
+    col0 = cols / 2.0 if col0 is None else col0
     jac = np.array([[[0.1, 0.0], [0.0, -0.1]]])  # pixel per metre: 10 m cells, rows southward
     terrain = bilinear(dem)
     z = float(terrain(col0, row0)[0]) + agl
@@ -158,7 +161,8 @@ def kernel_case(dem, agl, n_draws=150, seed=2, slope=True):
         heights, distance[None], fall_time[None],
         np.ones((1, 1, heights.size, n_draws), np.float32), np.array([0.5]),
         np.zeros(1, np.int64), np.zeros(1, np.int64), np.zeros(1),
-        np.array([agl]), np.array([z]), one, np.zeros(1), one, wind_east, wind_north,
+        np.array([agl]), np.array([z]), np.array([course[0]]), np.array([course[1]]), one,
+        wind_east, wind_north,
         np.ascontiguousarray(dem.ravel()), cols, rows, np.array([col0]), np.array([row0]), jac,
         np.array([np.nanmax(dem)]), bound, skip_top, node_step, np.empty(0), 1, 1, np.zeros(1),
         np.zeros(1), np.zeros((1, 2, 2)), 1e-6,
@@ -169,10 +173,11 @@ def kernel_case(dem, agl, n_draws=150, seed=2, slope=True):
         def g(h, j=j):
             d = np.interp(h, heights, d64[:, j])
             t = np.interp(h, heights, t64[:, j])
-            east, north = d + wind_east[j] * t, wind_north[j] * t
+            east = course[0] * d + wind_east[j] * t
+            north = course[1] * d + wind_north[j] * t
             col = col0 + jac[0, 0, 0] * east + jac[0, 0, 1] * north
             row = row0 + jac[0, 1, 0] * east + jac[0, 1, 1] * north
-            return z - h - terrain(col, row)
+            return z - h - terrain(np.clip(col, 0.5, cols - 0.5), np.clip(row, 0.5, rows - 0.5))
 
         root, _ = first_root_by_scan(g, 0.0, 239.0, n=12001)
         reference[j] = root
@@ -206,3 +211,20 @@ def test_the_fall_meets_the_ridge_before_the_valley(slope):
     np.testing.assert_allclose(fall[0], reference, rtol=0.0, atol=1e-6)
     # the first root is on the ridge's near flank; the valley floor's root is at 80 m
     assert np.max(fall[0]) < 60.0
+
+
+def test_falls_into_the_window_s_outer_half_cell_are_bisected():
+    """A sample 30 m inside the window's west edge flying west-north-west over a slope down to
+    the north: impacts reach the outer half-cell (the terrain clamped there, varying along the
+    rows), where the closed form does not apply and the bisection does."""
+    rng = np.random.default_rng(6)
+    dem = 200.0 + 3.0 * np.arange(40.0)[:, None] + rng.uniform(0.0, 1.0, (40, 40))
+    (distance, _t, _h, fall, lost, _s), reference, _proof = kernel_case(
+        dem, agl=20.0, slope=False, col0=3.0, course=(-0.8, 0.6), wind=0.3
+    )
+    # draws whose march reaches a node off the window are lost (their fall is the height above
+    # ground), as before; the others are held to the reference
+    kept = fall[0] != 20.0
+    assert lost[0] == np.count_nonzero(~kept) < 15
+    assert np.count_nonzero(kept & (3.0 - 0.08 * distance[0] < 0.45)) > 20  # column < 0.5
+    np.testing.assert_allclose(fall[0][kept], reference[kept], rtol=0.0, atol=5e-6)
