@@ -452,12 +452,13 @@ def _march_bracket(
 
 @njit(cache=True, nogil=True, inline="always")
 def solve_fall(
-    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, l_start, dem, geo,
-    cum, can_skip, skip_top, monotone, guess, slope, tol,
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, l_start, w_start, dem,
+    geo, cum, can_skip, skip_top, monotone, guess, slope, tol,
 ):  # fmt: skip
     """Height of fall of draw j (docs/model.md §12.1), as the module docstring says.
 
-    ``h_start`` is the lower bound ``max(0, z − T_max)`` (in node interval ``l_start``); ``cum``,
+    ``h_start`` is the lower bound ``max(0, z − T_max)`` (node interval ``l_start``, weight
+    ``w_start``: the closed form starts there in that interval, as the march's does); ``cum``,
     ``can_skip`` and ``skip_top`` the march's slope bound (:func:`_march`); ``monotone``: g is
     proven strictly decreasing over the nodes ``l_start`` … ``skip_top`` (then
     :func:`_node_search` from the node ``guess`` with ``slope`` ≈ dg/dH); ``tol`` [m] the
@@ -483,6 +484,8 @@ def solve_fall(
             if status != 0:
                 return 0.0, False, guess, slope
             lb = node - 1
+        if lb == l_start:
+            s0 = w_start  # g > 0 below h_start: the march's start, the same bits
     else:
         lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
@@ -529,7 +532,7 @@ def terrain_falls(
     n_heights = heights.shape[0]
     # g(H) = z − H − T(p(H)); g(0) > 0 (the sample is above the ground), no root below h_start
     h_start = max(0.0, z - t_max)
-    l_start = _locate(heights, h_start)[0]
+    l_start, w_start = _locate(heights, h_start)
     cum = np.zeros(n_heights)
     can_skip = slope_bound < math.inf
     monotone = can_skip and min(skip_top, n_heights - 1) > l_start
@@ -549,8 +552,8 @@ def terrain_falls(
     for j in range(wind_east.shape[0]):
         fall, found, guess, slope = solve_fall(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, fw * wind_east[j],
-            fw * wind_north[j], z, h_start, l_start, dem, geo, cum, can_skip, skip_top, monotone,
-            guess, slope, tol,
+            fw * wind_north[j], z, h_start, l_start, w_start, dem, geo, cum, can_skip, skip_top,
+            monotone, guess, slope, tol,
         )  # fmt: skip
         if found:
             falls[j] = fall

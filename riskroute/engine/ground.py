@@ -50,7 +50,8 @@ __all__ = [
 TERRAIN_NODE_STEP_M = 2.0
 #: most height-of-fall nodes
 MAX_HEIGHT_NODES = 513
-#: Illinois tolerance on the height of fall [m]
+#: tolerance on the height of fall [m] of the bisection where the closed form does not apply (a
+#: fall into the terrain window's outer half-cell, docs/model.md §12.1)
 TERRAIN_TOLERANCE_M = 1e-6
 #: a shelter raster with at most this many distinct values uses them as nodes (exact)
 MAX_SHELTER_NODES = 64
