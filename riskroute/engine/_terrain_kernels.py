@@ -468,6 +468,9 @@ def solve_fall(
     ``slope``).
     """
     s0 = 0.0
+    status = 2
+    lb = l_start
+    g_l = c_l = r_l = g_u = c_u = r_u = 0.0
     if monotone:
         top = min(skip_top, heights.shape[0] - 1)
         lb, g_l, c_l, r_l, g_u, c_u, r_u, status = _node_search(
@@ -476,17 +479,12 @@ def solve_fall(
         )  # fmt: skip
         if status == 1:
             return 0.0, False, guess, slope
-        if status == 2:  # above the bound's reach (the terrain lower than its minimum): march
-            node, g_u, c_u, r_u, _known, g_l, c_l, r_l, status = _march(
-                heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g_l, True, c_l,
-                r_l, lb, dem, geo, cum, False, top,
-            )  # fmt: skip
-            if status != 0:
-                return 0.0, False, guess, slope
-            lb = node - 1
-        if lb == l_start:
+        if status == 0 and lb == l_start:
             s0 = w_start  # g > 0 below h_start: the march's start, the same bits
-    else:
+    if status == 2:
+        # no proof, or g > 0 still at the bound's top node (the root at h_start itself, where
+        # the nodes' rounding puts the top node just below it, or the terrain lower than the
+        # footprint's minimum): the march from h_start
         lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
             can_skip, skip_top,
