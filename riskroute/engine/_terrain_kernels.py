@@ -14,11 +14,16 @@ a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:fu
   otherwise :func:`_march` marches over the nodes from the lower bound ``z − T_max``, passing the
   nodes where the bound keeps g positive;
 * **the root**: the smallest root of the quadratic of each DEM cell the segment crosses, in order
-  along it (:func:`_segment_root`, the numerically stable formula): no iteration and no further
+  along it (:func:`segment_root`, the numerically stable formula): no iteration and no further
   table read; a segment that reaches the window's outer half-cells (where :func:`_terrain`
   clamps) is bisected instead (:func:`_bisect_root`);
 * **the fall height** ``H = z − T(p(H*))`` at the root H* (exact on flat ground, where the root
   is ``z − T``).
+
+The per-draw path is inlined (``inline="always"``) into :func:`terrain_falls`, one call per
+sample: numba passes each array of a call field by field, and ~10 such calls per draw cost more
+than the look-ups themselves (docs/benchmarks.md, "Issue 29"); the march, the rarer path, stays a
+call (every helper inlined, the first compilation took 98 s instead of 19 s).
 """
 
 from __future__ import annotations
@@ -294,7 +299,7 @@ def _node_search(
     known), both ends evaluated.
 
     Returns ``(l, g_l, col_l, row_l, g_l1, col_l1, row_l1, status)``: status 0 found, 1 nodata,
-    2 g(hi) > 0 (the root is above ``hi``; then l = hi and its values are in the first four).
+    2 g(hi) > 0 (the caller marches from the lower bound instead).
     """
     lo_known = False
     hi_known = False
