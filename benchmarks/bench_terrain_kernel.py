@@ -1,0 +1,127 @@
+"""The ground step's terrain kernel alone, this checkout's against a git revision's, interleaved in
+one process on the chunks the engine passes it (docs/model.md §12.1, docs/benchmarks.md "Issue
+29").
+
+It runs ``configs/jacksboro_terrain.yaml`` once through ``run_config`` with the kernel's
+arguments recorded, loads ``riskroute/engine/_ground_kernels.py`` (and ``_terrain_kernels.py``
+where the revision has it) of ``--base`` from git into a temporary package (compiled there, its
+numba cache in the temporary folder), then times both kernels chunk by chunk, alternating, best of
+``--repeats``, and prints their ratio, the largest differences of the fall heights, distances,
+fall times and harm, and whether the lost-draw counts agree.
+
+    python benchmarks/bench_terrain_kernel.py [--base 2ee0dee] [--draws 10000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import riskroute.engine._ground_kernels as kernels
+from riskroute.config import load_config
+from riskroute.pipeline import run_config
+
+REPO = Path(__file__).resolve().parents[1]
+CONFIG = REPO / "configs" / "jacksboro_terrain.yaml"
+FILES = ("_ground_kernels.py", "_terrain_kernels.py")
+
+
+def recorded_chunks(draws: int) -> list[tuple]:
+    """The arguments of every ``ground_rows`` call of one run of the config."""
+    calls: list[tuple] = []
+    original = kernels.ground_rows
+
+    def record(*args):
+        calls.append(args)
+        return original(*args)
+
+    kernels.ground_rows = record
+    try:
+        run_config(
+            load_config(CONFIG, overrides=[f"simulation.draws={draws}"]), impact_density=False
+        )
+    finally:
+        kernels.ground_rows = original
+    return calls
+
+
+def base_kernel(revision: str, folder: Path):
+    """``ground_rows`` of ``revision``, imported from a copy in ``folder``."""
+    package = folder / "base_kernels"
+    package.mkdir()
+    (package / "__init__.py").write_text("", encoding="utf-8")
+    for name in FILES:
+        shown = subprocess.run(
+            ["git", "-C", str(REPO), "show", f"{revision}:riskroute/engine/{name}"],
+            capture_output=True,
+            text=True,
+        )
+        if shown.returncode == 0:
+            text = shown.stdout.replace("riskroute.engine._terrain_kernels", "._terrain_kernels")
+            (package / name).write_text(text, encoding="utf-8")
+    sys.path.insert(0, str(folder))
+    return importlib.import_module("base_kernels._ground_kernels").ground_rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--base", default="2ee0dee", help="git revision of the other kernel")
+    parser.add_argument("--draws", type=int, default=10000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    chunks = [c for c in recorded_chunks(args.draws) if c[15].size > 0]  # those with terrain
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["NUMBA_CACHE_DIR"] = str(Path(tmp) / "numba")
+        base = base_kernel(args.base, Path(tmp))
+        base(*chunks[-1])  # compile both
+        kernels.ground_rows(*chunks[-1])
+        load = os.getloadavg()
+        print(
+            f"[terrain kernel] {CONFIG.name}, {args.draws} draws, {len(chunks)} chunks, best of "
+            f"{args.repeats}, base {args.base}; load {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+        )
+        total = {"base": 0.0, "this": 0.0}
+        worst = np.zeros(4)
+        same_lost = True
+        for chunk in chunks:
+            best = {"base": np.inf, "this": np.inf}
+            for _ in range(args.repeats):
+                for name, kernel in (("base", base), ("this", kernels.ground_rows)):
+                    start = time.perf_counter()
+                    out = kernel(*chunk)
+                    best[name] = min(best[name], time.perf_counter() - start)
+                    if name == "base":
+                        reference = out
+            for k in range(3):  # distance, fall time, harm: relative
+                scale = np.maximum(np.abs(reference[k]), 1e-300)
+                worst[k] = max(worst[k], float(np.max(np.abs(out[k] - reference[k]) / scale)))
+            worst[3] = max(worst[3], float(np.max(np.abs(out[3] - reference[3]))))
+            same_lost &= bool(np.array_equal(out[4], reference[4]))
+            same_lost &= bool(np.array_equal(out[5], reference[5]))
+            print(
+                f"    {chunk[8].size:4d} samples: base {best['base']:7.3f} s  this "
+                f"{best['this']:7.3f} s  {best['base'] / best['this']:5.2f} ×"
+            )
+            for name in total:
+                total[name] += best[name]
+        print(
+            f"    all: base {total['base']:.3f} s, this {total['this']:.3f} s: "
+            f"{total['base'] / total['this']:.2f} × faster"
+        )
+        print(
+            f"    largest differences: fall height {worst[3]:.3g} m, distance {worst[0]:.3g}, "
+            f"fall time {worst[1]:.3g}, harm {worst[2]:.3g} (relative); lost counts equal: "
+            f"{same_lost}"
+        )
+
+
+if __name__ == "__main__":
+    main()
