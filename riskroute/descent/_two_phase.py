@@ -21,6 +21,12 @@ import numpy as np
 from riskroute.descent._dop853 import dop853_step
 from riskroute.descent._mode_checks import FloatArray
 
+#: The first 16 hex digits of the SHA-256 of each compiled module whose kernels this file's call.
+#: numba renews a cached function only when its own file changes, and the cache holds the code
+#: of every kernel it calls: editing one of these files must change this line too, which renews
+#: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
+NUMBA_CACHE_DEPENDS = {"riskroute/descent/_dop853.py": "6fdbae9203a06f39"}
+
 #: Relative tolerance per step.
 RTOL = 1e-10
 #: Near-vertical threshold vx/vy after which the closed form finishes the fall (see above).

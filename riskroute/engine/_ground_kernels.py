@@ -16,8 +16,8 @@ draw when the ground is not flat or the sheltering varies (docs/model.md §12):
   linear interpolation between shelter nodes (exact at a node).
 
 numba's cache of :func:`ground_rows` holds the code of the terrain kernels it calls and is
-renewed only when this file changes: after editing ``_terrain_kernels.py``, delete
-``riskroute/engine/__pycache__/_ground_kernels.*.nb*`` (or touch this file).
+renewed only when this file changes: :data:`NUMBA_CACHE_DEPENDS` records the terrain kernels'
+SHA-256, so that editing them changes this file too (a test holds it to the file).
 """
 
 from __future__ import annotations
@@ -28,6 +28,12 @@ import numpy as np
 from numba import njit, prange
 
 from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, terrain_falls
+
+#: The first 16 hex digits of the SHA-256 of each compiled module whose kernels this file's call.
+#: numba renews a cached function only when its own file changes, and the cache holds the code
+#: of every kernel it calls: editing one of these files must change this line too, which renews
+#: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "06e12855d1da4fad"}
 
 
 @njit(cache=True, parallel=True, nogil=True)
