@@ -260,7 +260,11 @@ def check_config(
                     config.output.formats,
                     "--out" if output_dir is not None else "output.dir",
                 )
-            outcome = run_config(config, impact_density=None if write_outputs else False)
+            outcome = run_config(
+                config,
+                impact_density=None if write_outputs else False,
+                report_models=None if write_outputs else False,
+            )
             risk = outcome.result
             low, high = risk.fatalities_per_flight_hour_ci95
             result.fatalities_per_flight_hour = round_significant(risk.fatalities_per_flight_hour)

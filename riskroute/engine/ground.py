@@ -91,10 +91,23 @@ class GroundTables:
             step[:, :-1] = np.max(d + wind_speed * t, axis=2)
         return dataclasses.replace(self, node_step=step)
 
-    def radius(self, row: int, fall: float, wind_speed: np.ndarray) -> float:
-        """Largest impact distance from the sample of a fall of ``fall`` m [m]."""
-        node = int(np.clip(np.searchsorted(self.heights, fall), 0, self.heights.size - 1))
-        return float(np.max(self.distance[row, node] + wind_speed * self.fall_time[row, node]))
+    def radii(
+        self, rows0: np.ndarray, rows1: np.ndarray, fall: np.ndarray, wind_speed: np.ndarray
+    ) -> np.ndarray:
+        """Largest impact distance from each sample [m] of a fall of ``fall`` [m]: over the draws
+        of its two speed rows ``rows0``, ``rows1`` at the first height node at or above the
+        fall, the larger of the two; each distinct (row, node) evaluated once."""
+        nodes = np.clip(np.searchsorted(self.heights, fall), 0, self.heights.size - 1)
+        pairs = np.concatenate([np.stack([rows0, nodes], 1), np.stack([rows1, nodes], 1)])
+        distinct, index = np.unique(pairs, axis=0, return_inverse=True)
+        reach = np.array(
+            [
+                np.max(self.distance[row, node] + wind_speed * self.fall_time[row, node])
+                for row, node in distinct
+            ]
+        )
+        ends = reach[index.reshape(-1)].reshape(2, -1)
+        return np.maximum(ends[0], ends[1])
 
 
 def _extended_heights(plan: NodePlan, altitude_m: np.ndarray, top: float) -> np.ndarray:
@@ -278,16 +291,7 @@ class GroundStep:
         if terrain is not None:
             tables = tables.with_node_steps(wind_speed)
         fall_cap = (elevation - terrain_min) if terrain is not None else agl
-        radius = np.empty(agl.size)
-        cache: dict[tuple[int, float], float] = {}
-        for i in range(agl.size):
-            key = (int(k1[i]), float(fall_cap[i]))
-            if key not in cache:
-                cache[key] = max(
-                    tables.radius(int(tables.speed_rows[k0[i]]), key[1], wind_speed),
-                    tables.radius(int(tables.speed_rows[k1[i]]), key[1], wind_speed),
-                )
-            radius[i] = cache[key]
+        radius = tables.radii(tables.speed_rows[k0], tables.speed_rows[k1], fall_cap, wind_speed)
         radius = radius * np.maximum(wind_factor, 1.0) + 1.0
         step = cls(
             terrain=terrain,

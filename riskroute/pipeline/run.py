@@ -141,6 +141,7 @@ def run_config(
     *,
     progress: Callable[[int, int], None] | None = None,
     impact_density: bool | None = None,
+    report_models: bool | None = None,
 ) -> RunOutcome:
     """Run the whole pipeline for a config.
 
@@ -153,6 +154,11 @@ def run_config(
     impact_density : bool, optional
         Accumulate the impact density grid; default: when ``geotiff`` (or a report) is among
         ``output.formats``.
+    report_models : bool, optional
+        Fit the report's impact models (:attr:`RunOutcome.report_models`); default: when ``html``
+        or ``pdf`` is among ``output.formats``. A run whose outputs are not written (``check``
+        without ``--out``, a sensitivity evaluation) passes False: the fits were a third of a
+        sensitivity evaluation on a config with a report.
     """
     from riskroute.engine import NonFiniteTablesError, RiskProblem
 
@@ -316,7 +322,9 @@ def run_config(
         gate_failures=[reason for reason in [certified_failure(config, sora)] if reason],
         basemap=basemap,
     )
-    if {"html", "pdf"} & set(config.output.formats):
+    if report_models is None:
+        report_models = bool({"html", "pdf"} & set(config.output.formats))
+    if report_models:
         from riskroute.pipeline.report import outcome_report_models
 
         outcome.report_models = outcome_report_models(outcome)

@@ -334,7 +334,7 @@ class Evaluator:
                 where="uncertainty.wind.speed_scale",
             )
         self.builds["runs"] += 1
-        result = run_config(config, impact_density=False).result
+        result = run_config(config, impact_density=False, report_models=False).result
         low, high = result.fatalities_per_flight_hour_ci95
         self.evaluations += 1
         return Evaluation(
