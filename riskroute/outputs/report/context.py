@@ -19,7 +19,6 @@ from riskroute.outputs.report.operation import (
     mitigation_claims,
     operation_rows,
 )
-from riskroute.outputs.report.pdf import pdf_available
 from riskroute.references import REFERENCES
 
 MODE_TITLES = {
@@ -95,11 +94,22 @@ def _report_versions(summary: dict) -> dict[str, str]:
     versions = dict(summary.get("software", {}))
     versions["matplotlib (report)"] = matplotlib.__version__
     versions["Jinja2 (report)"] = jinja2.__version__
-    if pdf_available() is None:
-        import weasyprint
-
-        versions["WeasyPrint (PDF)"] = weasyprint.__version__
+    weasyprint = _installed_version("weasyprint")
+    if weasyprint is not None:
+        # the installed version, read without importing it (an import, which loads Pango and
+        # its fonts, took 0.9 s of an HTML report that never uses it); the PDF writer checks
+        # that it runs (pdf_available)
+        versions["WeasyPrint (PDF)"] = weasyprint
     return versions
+
+
+def _installed_version(distribution: str) -> str | None:
+    from importlib import metadata
+
+    try:
+        return metadata.version(distribution)
+    except metadata.PackageNotFoundError:
+        return None
 
 
 # ==================================================================================== context
