@@ -294,15 +294,19 @@ def draw_map(layers: MapLayers, target: float) -> Any:
         ],
         axis=1,
     )
+    # the dark outline as its own collection under the coloured one: one draw each (a stroke
+    # path effect drew every piece on its own, 1.1 s of the figure for Jacksboro's 845 pieces,
+    # and laid each piece's outline over the previous piece's colour at the joints)
+    outline = LineCollection(
+        list(segments), colors="#202020", linewidths=5.0, zorder=4.9, capstyle="round"
+    )
+    ax.add_collection(outline)
     route = LineCollection(
         list(segments),
         colors=[RISK_COLOURS[k] for k in band],
         linewidths=3.2,
         zorder=5,
         capstyle="round",
-    )
-    route.set_path_effects(
-        [patheffects.Stroke(linewidth=5.0, foreground="#202020"), patheffects.Normal()]
     )
     ax.add_collection(route)
     present = sorted(set(int(k) for k in band))

@@ -1,4 +1,5 @@
-"""The report map's start and end labels sit clear of the hotspot numbers and of each other."""
+"""The report map's route and labels: the start and end labels sit clear of the hotspot numbers
+and of each other; the route's dark outline is one collection under the coloured one."""
 
 from __future__ import annotations
 
@@ -75,3 +76,20 @@ def test_the_label_takes_the_clearest_place_when_every_place_is_covered():
     place = label_offset((0.0, 0.0), "start", [(0.0, 0.0, 40.0)], 1.0)
     assert place == (8.0, -2.5, "left")
     assert place in LABEL_PLACES
+
+
+def test_the_route_outline_is_one_collection_under_the_coloured_route():
+    """One draw each, the outline below (a stroke path effect drew every piece on its own and
+    put each piece's outline over the previous piece's colour at the joints)."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.colors import to_hex
+
+    figure = draw_map(_layers([]), 1e-6)
+    lines = [c for c in figure.axes[0].collections if isinstance(c, LineCollection)]
+    route = [c for c in lines if len(c.get_segments()) == 2]  # the two pieces of the route
+    outline = [c for c in route if to_hex(c.get_colors()[0]) == "#202020"]
+    coloured = [c for c in route if c not in outline]
+    assert len(outline) == 1 and len(coloured) == 1
+    assert outline[0].get_zorder() < coloured[0].get_zorder()
+    assert outline[0].get_linewidths()[0] > coloured[0].get_linewidths()[0]
+    assert not coloured[0].get_path_effects()
