@@ -23,8 +23,9 @@ def pdf_available() -> str | None:
     return None
 
 
-#: text between tags (group 2), after a tag (group 1); <style> and <script> bodies are skipped
-_TEXT = re.compile(r"(<(style|script)\b.*?</\2\s*>)|>([^<]+)", re.DOTALL | re.IGNORECASE)
+#: text after a tag (group 3); <style>, <script> and <title> (whose text is raw: a <wbr> in it
+#: would be printed, in the PDF's title) are kept whole (group 1)
+_TEXT = re.compile(r"(<(style|script|title)\b.*?</\2\s*>)|>([^<]+)", re.DOTALL | re.IGNORECASE)
 #: a run of this many characters without a space or a break is given break opportunities
 LONG_WORD = 24
 #: ... one after every this many characters (an HTML entity counts as one and is never split)
@@ -49,7 +50,7 @@ def printable_html(html_text: str) -> str:
     cell's min-content width, and under ``overflow-wrap: anywhere`` finds it by laying the cell's
     text out once per character (a report laid out in 1.6× the time). A long word (a file name, a
     URL, a user's label) would then widen its column past the page; these break opportunities
-    keep it inside. Only text between tags changes (no attribute, no style or script), and only
+    keep it inside. Only text between tags changes (no attribute, style, script or title), and only
     by ``<wbr>`` elements, which add no character to the text.
     """
 
