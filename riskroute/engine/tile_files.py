@@ -7,13 +7,13 @@ import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from affine import Affine
 
 from riskroute.engine.map_grid import MapGrid
 from riskroute.errors import ParameterError
+from riskroute.raster_profile import geotiff_profile
 
 Window = tuple[int, int, int, int]
 
@@ -69,22 +69,17 @@ def write_tile_geotiff(
 
     mean, worst = mean_worst
     heads, rows, cols = values.shape
-    profile: dict[str, Any] = {
-        "driver": "GTiff",
-        "width": cols,
-        "height": rows,
-        "count": 2 + heads,
-        "dtype": "float32",
-        "crs": crs_wkt,
-        "transform": transform,
-        "nodata": float("nan"),
-        "compress": "deflate",
-        "zlevel": 1,
-        "predictor": 3,
-        "BIGTIFF": "IF_SAFER",
-    }
-    if rows >= 256 and cols >= 256:
-        profile.update(tiled=True, blockxsize=256, blockysize=256)
+    profile = geotiff_profile(
+        cols,
+        rows,
+        2 + heads,
+        "float32",
+        crs_wkt,
+        transform,
+        nodata=float("nan"),
+        zlevel=1,
+        BIGTIFF="IF_SAFER",
+    )
     # a task rerun after a lost worker may write the same tile: its own temporary name
     part = path.with_name(f"{path.name}.part-{os.getpid()}-{threading.get_ident()}")
     try:

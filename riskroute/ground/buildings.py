@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from riskroute.errors import InputError, ParameterError
+from riskroute.raster_profile import geotiff_profile
 
 __all__ = [
     "BUILDING_SUFFIXES",
@@ -485,19 +486,7 @@ def write_shelter_raster(
     shelter = shelter_from_cover(grid.cover, p_open, p_building)
     path = Path(path)
     height, width = grid.cover.shape
-    profile: dict[str, Any] = {
-        "driver": "GTiff",
-        "width": width,
-        "height": height,
-        "count": 2,
-        "dtype": "float64",
-        "crs": grid.crs.to_wkt(),
-        "transform": grid.transform,
-        "compress": "deflate",
-        "predictor": 3,
-    }
-    if width >= 256 and height >= 256:
-        profile.update(tiled=True, blockxsize=256, blockysize=256)
+    profile = geotiff_profile(width, height, 2, "float64", grid.crs.to_wkt(), grid.transform)
     with rasterio.open(path, "w", **profile) as dst:
         dst.write(shelter, 1)
         dst.write(grid.cover, 2)

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from riskroute.raster_profile import geotiff_profile
+
 __all__ = ["write_impact_geotiff"]
 
 
@@ -25,19 +27,7 @@ def write_impact_geotiff(outcome, path: Path) -> None:
     area = outcome.cell_area_m2(impact.window)
     density = (impact.probability / area * 1e6).astype(np.float32)
     height, width = probability.shape
-    profile = {
-        "driver": "GTiff",
-        "width": width,
-        "height": height,
-        "count": 2,
-        "dtype": "float32",
-        "crs": impact.crs,
-        "transform": impact.transform,
-        "compress": "deflate",
-        "predictor": 3,
-    }
-    if width >= 256 and height >= 256:
-        profile.update(tiled=True, blockxsize=256, blockysize=256)
+    profile = geotiff_profile(width, height, 2, "float32", impact.crs, impact.transform)
     with rasterio.open(path, "w", **profile) as dst:
         dst.write(probability, 1)
         dst.write(density, 2)

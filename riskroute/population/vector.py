@@ -30,6 +30,7 @@ import numpy as np
 
 from riskroute.config.sections.ground import VECTOR_SUFFIXES
 from riskroute.errors import InputError, ParameterError
+from riskroute.raster_profile import geotiff_profile
 
 __all__ = [
     "GRID_CODE",
@@ -373,20 +374,9 @@ def write_population_raster(
 
     path = Path(path)
     height, width = grid.people.shape
-    profile: dict[str, Any] = {
-        "driver": "GTiff",
-        "width": width,
-        "height": height,
-        "count": 1,
-        "dtype": "float64",
-        "crs": grid.crs.to_wkt(),
-        "transform": grid.transform,
-        "compress": "deflate",
-        "predictor": 3,
-        "nodata": float("nan"),
-    }
-    if width >= 256 and height >= 256:
-        profile.update(tiled=True, blockxsize=256, blockysize=256)
+    profile = geotiff_profile(
+        width, height, 1, "float64", grid.crs.to_wkt(), grid.transform, nodata=float("nan")
+    )
     with rasterio.open(path, "w", **profile) as dst:
         dst.write(grid.people, 1)
         dst.update_tags(units="people_per_cell", **(tags or {}))

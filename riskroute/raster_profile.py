@@ -1,0 +1,44 @@
+"""The creation options of every GeoTIFF riskroute writes (float data, lossless)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: a raster at least this many cells wide and high is written in square tiles of this size
+TILE = 256
+
+
+def geotiff_profile(
+    width: int, height: int, count: int, dtype: str, crs: Any, transform: Any, **options: Any
+) -> dict[str, Any]:
+    """rasterio's profile of a float GeoTIFF: DEFLATE with the floating-point predictor, tiled
+    (:data:`TILE` cells) when the raster is at least a tile each way, striped otherwise.
+
+    Parameters
+    ----------
+    width, height : int
+        Columns and rows.
+    count : int
+        Bands.
+    dtype : str
+        ``"float32"`` or ``"float64"``.
+    crs, transform
+        The grid (a CRS or its WKT, an affine transform).
+    **options
+        More creation options (``nodata``, ``zlevel``, ``BIGTIFF``, …).
+    """
+    profile: dict[str, Any] = {
+        "driver": "GTiff",
+        "width": width,
+        "height": height,
+        "count": count,
+        "dtype": dtype,
+        "crs": crs,
+        "transform": transform,
+        "compress": "deflate",
+        "predictor": 3,
+        **options,
+    }
+    if width >= TILE and height >= TILE:
+        profile.update(tiled=True, blockxsize=TILE, blockysize=TILE)
+    return profile

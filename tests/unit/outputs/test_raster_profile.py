@@ -1,0 +1,22 @@
+"""The one GeoTIFF profile of every raster riskroute writes (riskroute.raster_profile)."""
+
+from __future__ import annotations
+
+import numpy as np
+import rasterio
+from affine import Affine
+
+from riskroute.raster_profile import TILE, geotiff_profile
+
+
+def test_tiled_only_when_a_tile_fits_each_way_and_options_pass_through(tmp_path):
+    small = geotiff_profile(TILE - 1, 4 * TILE, 2, "float32", "EPSG:32618", Affine.identity())
+    assert "tiled" not in small and small["compress"] == "deflate" and small["predictor"] == 3
+    big = geotiff_profile(TILE, TILE, 1, "float64", "EPSG:32618", Affine.identity(), zlevel=1)
+    assert big["tiled"] and big["blockxsize"] == big["blockysize"] == TILE and big["zlevel"] == 1
+    path = tmp_path / "a.tif"
+    with rasterio.open(path, "w", **big, nodata=float("nan")) as dst:
+        dst.write(np.arange(TILE * TILE, dtype=np.float64).reshape(TILE, TILE), 1)
+    with rasterio.open(path) as src:
+        assert src.block_shapes == [(TILE, TILE)] and src.compression.name == "deflate"
+        assert src.read(1)[-1, -1] == TILE * TILE - 1
