@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -123,10 +124,16 @@ def prepared_population_path(config: Config) -> Path:
         "description": f"people per cell from the polygons of {source.name} by exact area "
         "weighting (population.column)",
     }
+    return _replace_with(target, lambda staged: write_population_raster(grid, staged, tags=tags))
+
+
+def _replace_with(target: Path, write: Callable[[Path], Any]) -> Path:
+    """``target`` written whole by ``write(staged)`` into a temporary file beside it, then renamed
+    over it: a concurrent run never reads a half-written cache raster."""
     with tempfile.NamedTemporaryFile(dir=target.parent, suffix=".tif", delete=False) as handle:
         staged = Path(handle.name)
     try:
-        write_population_raster(grid, staged, tags=tags)
+        write(staged)
         staged.replace(target)
     finally:
         staged.unlink(missing_ok=True)
@@ -198,11 +205,4 @@ def prepared_shelter_path(config: Config) -> Path:
         resolution_m=DEFAULT_RESOLUTION_M,
     )
     target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=target.parent, suffix=".tif", delete=False) as handle:
-        staged = Path(handle.name)
-    try:
-        write_shelter_raster(grid, staged, info=info)
-        staged.replace(target)
-    finally:
-        staged.unlink(missing_ok=True)
-    return target
+    return _replace_with(target, lambda staged: write_shelter_raster(grid, staged, info=info))
