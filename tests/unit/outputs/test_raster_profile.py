@@ -8,15 +8,18 @@ from affine import Affine
 
 from riskroute.raster_profile import TILE, geotiff_profile
 
+#: a 10 m UTM grid (the identity would make rasterio warn that nothing is georeferenced)
+GRID = Affine(10.0, 0.0, 580_000.0, 0.0, -10.0, 4_500_000.0)
+
 
 def test_tiled_only_when_a_tile_fits_each_way_and_options_pass_through(tmp_path):
-    small = geotiff_profile(TILE - 1, 4 * TILE, 2, "float32", "EPSG:32618", Affine.identity())
+    small = geotiff_profile(TILE - 1, 4 * TILE, 2, "float32", "EPSG:32618", GRID)
     assert "tiled" not in small and small["compress"] == "deflate" and small["predictor"] == 3
-    big = geotiff_profile(TILE, TILE, 1, "float64", "EPSG:32618", Affine.identity(), zlevel=1)
+    big = geotiff_profile(TILE, TILE, 1, "float64", "EPSG:32618", GRID, zlevel=1)
     assert big["tiled"] and big["blockxsize"] == big["blockysize"] == TILE and big["zlevel"] == 1
     path = tmp_path / "a.tif"
     with rasterio.open(path, "w", **big, nodata=float("nan")) as dst:
         dst.write(np.arange(TILE * TILE, dtype=np.float64).reshape(TILE, TILE), 1)
     with rasterio.open(path) as src:
         assert src.block_shapes == [(TILE, TILE)] and src.compression.name == "deflate"
-        assert src.read(1)[-1, -1] == TILE * TILE - 1
+        assert src.read(1)[-1, -1] == TILE * TILE - 1 and src.transform == GRID
