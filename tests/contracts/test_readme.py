@@ -16,6 +16,14 @@ Compared after normalising what legitimately differs between two runs or machine
 ``/path/to/riskroute`` in the README. Nothing else: counts, numbers, verdicts and file lists
 must be the README's to the character.
 
+A plain ``riskroute ARGS`` command (no pipe, redirection, glob, variable or other shell syntax,
+:func:`in_process_args`) runs in this test's process through ``riskroute.cli.main``, the function
+the console script calls, with the same working folder, environment and interleaved output: a
+fresh interpreter would only add its start-up (0.5–1.5 s of imports per command, a fifth of the
+suite's subprocess time). The quick start (the block with the ``readme-check`` directive) and
+every command with shell syntax run as real processes through bash, so the installed console
+script is run as the README shows it too.
+
 The Markdown itself must be well formed (:func:`test_markdown_is_well_formed`): every fence that
 opens is closed, so prose and code cannot swap when the file is rendered.
 """
@@ -24,6 +32,7 @@ from __future__ import annotations
 
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -60,6 +69,7 @@ class Block:
     document: Path
     line: int  # 1-based line of the opening fence
     commands: tuple[Command, ...]
+    quick_start: bool = False  # the block shown by a readme-check directive: real processes
 
     @property
     def id(self) -> str:
@@ -87,7 +97,8 @@ def shell_blocks(document: Path) -> list[Block]:
         directive = DIRECTIVE.search(previous) or (
             DIRECTIVE.search(lines[first - 2]) if first > 1 and not previous.strip() else None
         )
-        if body and body[0].startswith("$ "):
+        is_shell = bool(body) and body[0].startswith("$ ")
+        if is_shell:
             for offset, line in enumerate(body):
                 if line.startswith("$ "):
                     commands.append(Command(first + 2 + offset, line[2:], []))
@@ -96,7 +107,7 @@ def shell_blocks(document: Path) -> list[Block]:
         elif directive:
             commands.append(Command(first + 1, directive["command"], body))
         if commands:
-            blocks.append(Block(document, first + 1, tuple(commands)))
+            blocks.append(Block(document, first + 1, tuple(commands), quick_start=not is_shell))
     return blocks
 
 
@@ -209,31 +220,118 @@ def test_normalisation_keeps_numbers_and_drops_only_timings():
     )
 
 
+#: characters that make a command line more than ``riskroute`` and its words
+SHELL_SYNTAX = re.compile(r"[|&;<>()$`*?\[\]{}~\\!#]")
+
+
+def in_process_args(command: str) -> list[str] | None:
+    """The arguments of a plain ``riskroute ARGS`` command line, or None when bash must run it:
+    another program, or shell syntax (pipes, redirections, globs, variables, substitutions)
+    outside single quotes.
+
+    Words are split as bash splits them (:func:`shlex.split`); inside single quotes every
+    character is literal, as in bash; inside double quotes ``$``, backquote, backslash and ``!``
+    send the line to bash.
+    """
+    try:
+        words = shlex.split(command)
+    except ValueError:
+        return None
+    if not words or words[0] != "riskroute":
+        return None
+    double_quoted = re.findall(r'"([^"]*)"', re.sub(r"'[^']*'", "", command))
+    unquoted = re.sub(r"'[^']*'|\"[^\"]*\"", "", command)
+    if SHELL_SYNTAX.search(unquoted) or any(re.search(r"[$`\\!]", q) for q in double_quoted):
+        return None
+    return words[1:]
+
+
+def in_bash(command: str, cwd: Path, env: dict[str, str]) -> str:
+    """What ``bash -c COMMAND`` prints (stdout and stderr interleaved)."""
+    return subprocess.run(
+        ["bash", "-c", command],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        timeout=600,
+        stdin=subprocess.DEVNULL,
+    ).stdout
+
+
+def in_this_process(args: list[str], cwd: Path, env: dict[str, str], monkeypatch) -> str:
+    """What ``riskroute ARGS`` prints, run by ``riskroute.cli.main`` in this process from ``cwd``
+    with the environment ``env`` (stdout and stderr interleaved, as in a terminal); an exception
+    that escaped the command is appended, so that a mismatch shows it."""
+    import tempfile
+
+    from click.testing import CliRunner
+
+    from riskroute.cli import main
+
+    monkeypatch.chdir(cwd)
+    for name, value in env.items():
+        if os.environ.get(name) != value:
+            monkeypatch.setenv(name, value)
+    for name in set(os.environ) - set(env):
+        monkeypatch.delenv(name)
+    monkeypatch.setattr(tempfile, "tempdir", None)  # read TMPDIR again
+    result = CliRunner().invoke(main, args, prog_name="riskroute")
+    printed = result.output
+    if result.exception is not None and not isinstance(result.exception, SystemExit):
+        printed += f"\n[exception: {result.exception!r}]"
+    return printed
+
+
+def test_only_plain_riskroute_commands_run_in_process():
+    assert in_process_args("riskroute run configs/brooklyn.yaml") == [
+        "run",
+        "configs/brooklyn.yaml",
+    ]
+    quoted = "riskroute run c.yaml --set 'output.formats=[json,csv]' --out out/x"
+    words = ["run", "c.yaml", "--set", "output.formats=[json,csv]", "--out", "out/x"]
+    assert in_process_args(quoted) == words
+    assert in_process_args("riskroute run c.yaml --set 'a=$(touch x)'")[-1] == "a=$(touch x)"
+    for command in (
+        "riskroute convert a.plan --to waypoints | head -4",
+        "riskroute check configs/*.yaml",
+        "riskroute run c.yaml > out.txt",
+        "riskroute run $HOME/c.yaml",
+        "riskroute run c.yaml && ls out",
+        "jq -c . out/summary.json",
+        "riskroute run 'unclosed",
+        'riskroute run c.yaml --set "a=$(touch x)"',
+    ):
+        assert in_process_args(command) is None, command
+
+
+def test_the_quick_start_runs_as_a_real_process():
+    quick = [b for b in BLOCKS if b.quick_start]
+    assert [c.command for b in quick for c in b.commands] == ["riskroute run configs/brooklyn.yaml"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("block", BLOCKS, ids=[b.id for b in BLOCKS])
-def test_shown_output_is_what_the_command_prints(block: Block, tmp_path: Path):
+def test_shown_output_is_what_the_command_prints(block: Block, tmp_path: Path, monkeypatch):
     if shutil.which("jq") is None and any(c.command.startswith("jq ") for c in block.commands):
         pytest.skip("jq is not installed (.ci/run installs it)")
     root = workspace(tmp_path)
     env = shell_environment(tmp_path)
     mismatches = []
     for command in block.commands:
-        run = subprocess.run(
-            ["bash", "-c", command.command.replace("/tmp/", f"{tmp_path}/")],
-            cwd=root,
-            env=env,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-            timeout=600,
-            stdin=subprocess.DEVNULL,
-        )
+        line = command.command.replace("/tmp/", f"{tmp_path}/")
+        args = None if block.quick_start else in_process_args(line)
+        if args is None:
+            printed = in_bash(line, root, env)
+        else:
+            printed = in_this_process(args, root, env, monkeypatch)
         paths = [
             (str(root), "/path/to/riskroute"),
             (f"{tmp_path}/", "/tmp/"),
             (str(REPO), "/path/to/riskroute"),
         ]
-        got = normalise(run.stdout, paths)
+        got = normalise(printed, paths)
         want = normalise("\n".join(command.expected), [])
         if not matches(want, got):
             mismatches.append(
