@@ -22,7 +22,43 @@ from riskroute import __version__
 if TYPE_CHECKING:
     from riskroute.descent import DistanceFits, ImpactSamples
 
-__all__ = ["draw_distance_density", "plot_distance_densities"]
+__all__ = ["draw_distance_density", "plot_distance_densities", "save_raster"]
+
+
+def save_raster(fig: Any, target: Any, dpi: float, **savefig_kwargs: Any) -> None:
+    """``fig.savefig(target, dpi=dpi, …)`` for a raster format, its layout engine run once.
+
+    matplotlib's ``savefig`` with a layout engine (the figures' ``constrained``) first draws the
+    whole figure without rendering, to lay it out, then draws it again to render, laying it
+    out a second time: two layout passes and a draw that is thrown away. Here the engine runs
+    once, at the output's DPI, and is then removed, so that ``savefig`` draws once with the
+    positions it found. The pixels are the same (every report figure of the bundled configs,
+    byte for byte); a bundled report renders 14 % faster (docs/benchmarks.md "Report figures").
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        With an Agg canvas; its layout engine, if any, is removed.
+    target : str, path or file-like
+        Where ``savefig`` writes.
+    dpi : float
+        Output resolution [dots per inch].
+    **savefig_kwargs
+        Passed on (``format``, ``metadata``, …): a raster format only (a vector backend lays out
+        at its own 72 dpi).
+    """
+    import matplotlib
+
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        fig.set_dpi(dpi)
+        engine.execute(fig)
+        # None with these two off removes the engine (not a place-holder, which savefig
+        # would still draw for)
+        off: Any = {"figure.autolayout": False, "figure.constrained_layout.use": False}
+        with matplotlib.rc_context(off):
+            fig.set_layout_engine(None)
+    fig.savefig(target, dpi=dpi, **savefig_kwargs)
 
 
 def _skew_label(fits: DistanceFits) -> str:
@@ -109,6 +145,8 @@ def plot_distance_densities(
         ax.set_visible(False)
     if title:
         fig.suptitle(title)
-    software = "Software" if path.suffix.lower() in ("", ".png") else "Creator"
-    fig.savefig(path, dpi=dpi, metadata={software: f"riskroute {__version__}"})
+    if path.suffix.lower() in ("", ".png"):
+        save_raster(fig, path, dpi, metadata={"Software": f"riskroute {__version__}"})
+    else:
+        fig.savefig(path, dpi=dpi, metadata={"Creator": f"riskroute {__version__}"})
     return path

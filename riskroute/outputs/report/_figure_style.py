@@ -36,8 +36,10 @@ def _figure(width_in: float, height_in: float):
 
 def figure_png(fig, dpi: int = _DPI) -> bytes:
     """The figure as PNG bytes (no timestamp metadata: identical figures give identical bytes)."""
+    from riskroute.outputs.figures import save_raster
+
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi, metadata={"Software": None})
+    save_raster(fig, buffer, dpi, format="png", metadata={"Software": None})
     return buffer.getvalue()
 
 

@@ -114,7 +114,7 @@ def risk_profile_figure(
         bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.9, "pad": 1.0},
     )
     top.grid(True, which="major", alpha=0.35)
-    top.grid(True, which="minor", alpha=0.12)
+    _minor_log_grid(top, low, high)
     top.legend(loc="lower right", fontsize=7, framealpha=0.9)
     top.set_title("Risk along the route", loc="left")
     dens = np.asarray(density_km2, dtype=float)
@@ -127,6 +127,38 @@ def risk_profile_figure(
     bottom.set_xlim(0.0, max(float(km.max()) if km.size else 1.0, 1e-3))
     bottom.set_ylim(bottom=0)
     return figure_png(fig)
+
+
+def _minor_log_grid(ax, low: float, high: float) -> None:
+    """The minor grid of a log y axis (2–9 × 10^k) as one line collection, without minor ticks.
+
+    matplotlib makes a tick object of two lines and two labels for each of the 8 minor ticks of
+    a decade, and lays each of them out at every draw and layout pass: over the risk profile's
+    five or more decades that was a third of the figure's time. The lines are the grid's own
+    (colour, width, style of ``grid.*``), at the grid's z-order.
+    """
+    import matplotlib
+    from matplotlib.ticker import NullLocator
+
+    ax.yaxis.set_minor_locator(NullLocator())
+    values = [
+        m * 10.0**k
+        for k in range(math.floor(math.log10(low)), math.ceil(math.log10(high)) + 1)
+        for m in range(2, 10)
+        if low < m * 10.0**k < high
+    ]
+    rc = matplotlib.rcParams
+    ax.hlines(
+        values,
+        0.0,
+        1.0,
+        transform=ax.get_yaxis_transform(),
+        colors=rc["grid.color"],
+        linewidths=rc["grid.linewidth"],
+        linestyles=rc["grid.linestyle"],
+        alpha=0.12,
+        zorder=1.5 if ax.get_axisbelow() == "line" else 0.5,
+    )
 
 
 def terrain_profile_figure(
