@@ -19,10 +19,10 @@ must be the README's to the character.
 A plain ``riskroute ARGS`` command (no pipe, redirection, glob, variable or other shell syntax,
 :func:`in_process_args`) runs in this test's process through ``riskroute.cli.main``, the function
 the console script calls, with the same working folder, environment and interleaved output: a
-fresh interpreter would only add its start-up (0.5–1.5 s of imports per command, a fifth of the
-suite's subprocess time). The quick start (the block with the ``readme-check`` directive) and
-every command with shell syntax run as real processes through bash, so the installed console
-script is run as the README shows it too.
+fresh interpreter would only add its start-up (0.5–1.5 s of imports per command; the blocks took
+85 s of CPU as processes, 58 s this way). The quick start (the block with the
+``readme-check`` directive) and every command with shell syntax run as real processes through
+bash, so the installed console script is run as the README shows it too.
 
 The Markdown itself must be well formed (:func:`test_markdown_is_well_formed`): every fence that
 opens is closed, so prose and code cannot swap when the file is rendered.
