@@ -122,7 +122,8 @@ def big_cog(tmp_path_factory) -> Path:
 def server(big_cog, tmp_path):
     served = _Served({"/pop/population_km2.tif": big_cog}, {"/moved.tif": "file:///etc/passwd"})
     httpd = ThreadingHTTPServer(("127.0.0.1", 0), _handler(served))
-    thread = threading.Thread(target=httpd.serve_forever, daemon=True)
+    # a short poll: shutdown() waits for the loop's next look (0.5 s by default, per test)
+    thread = threading.Thread(target=httpd.serve_forever, args=(0.02,), daemon=True)
     thread.start()
     served.base = f"http://127.0.0.1:{httpd.server_address[1]}"  # type: ignore[attr-defined]
     yield served
