@@ -13,6 +13,7 @@ The one allowed skip is :data:`ALLOWED_SKIP_REASONS`.
 from __future__ import annotations
 
 import atexit
+import gc
 import os
 import shutil
 import tempfile
@@ -42,6 +43,23 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 if not os.environ.get("RISKROUTE_CACHE_DIR"):
     os.environ["RISKROUTE_CACHE_DIR"] = tempfile.mkdtemp(prefix="riskroute-test-cache-")
     atexit.register(shutil.rmtree, os.environ["RISKROUTE_CACHE_DIR"], True)
+
+#: The cyclic collector, tuned for a test process (not for the product, which the tests never
+#: see do this): after collection the objects the imports made (numpy, scipy, matplotlib,
+#: geopandas, dask, WeasyPrint: most of a worker's heap) go to the permanent generation, which
+#: collections skip, and the youngest generation is collected every 10,000 allocations instead
+#: of 700. Measured on the report tests (86 tests, matplotlib and WeasyPrint, which allocate the
+#: most): the collector's pauses 10.1 s → 4.9 s of CPU, 7,600 collections → 850. Nothing is
+#: left uncollected: the collector still runs, less often.
+GC_YOUNG_THRESHOLD = 10_000
+
+
+def pytest_collection_finish(session) -> None:
+    """Freeze what collection imported and collect the young generation less often."""
+    gc.collect()
+    gc.freeze()
+    gc.set_threshold(GC_YOUNG_THRESHOLD, *gc.get_threshold()[1:])
+
 
 #: Skip reasons that stay skips under strict mode, each with why:
 #: * "root reads files whatever their permissions": the old chmod-000 cases of the bad-input
