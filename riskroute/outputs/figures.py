@@ -11,6 +11,7 @@ lazily and drawn with the Agg canvas (no display needed).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -22,7 +23,68 @@ from riskroute import __version__
 if TYPE_CHECKING:
     from riskroute.descent import DistanceFits, ImpactSamples
 
-__all__ = ["draw_distance_density", "plot_distance_densities", "save_raster"]
+__all__ = ["draw_distance_density", "plain_log_labels", "plot_distance_densities", "save_raster"]
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+_MATHTEXT_POWER = re.compile(r"^\$\\mathdefault\{(?:(\d+)\\times)?10\^\{(-?\d+)\}\}\$$")
+
+
+def plain_power(label: str) -> str:
+    """``$\\mathdefault{2\\times10^{-7}}$`` → ``2×10⁻⁷``: a log axis' mathtext label as text.
+
+    The labels matplotlib's :class:`~matplotlib.ticker.LogFormatterSciNotation` writes (a power
+    of ten, or a digit times one) in Unicode superscripts. Any other label is returned as it is.
+    """
+    m = _MATHTEXT_POWER.match(label)
+    if m is None:
+        return label
+    power = "10" + m[2].translate(_SUPERSCRIPT)
+    return f"{m[1]}×{power}" if m[1] else power
+
+
+def plain_log_labels(fig: Any) -> None:
+    """Label every log axis and colour bar of ``fig`` in Unicode instead of mathtext, with the
+    same ticks labelled.
+
+    matplotlib parses each mathtext label again for every renderer, that is for every figure
+    saved: 0.1 s of a map PNG's 0.45 s, with its colour bar's 15 labels. Each axis' own
+    formatter still chooses which ticks get a label and the number; :func:`plain_power` only
+    writes it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        Its axes' formatters other than matplotlib's log ones are left alone.
+    """
+    from matplotlib.ticker import Formatter, LogFormatterSciNotation
+
+    class _Plain(Formatter):
+        def __init__(self, inner: Any) -> None:
+            self.inner = inner
+
+        def set_axis(self, axis: Any) -> None:
+            super().set_axis(axis)
+            self.inner.set_axis(axis)
+
+        def set_locs(self, locs: Any) -> None:
+            self.inner.set_locs(locs)
+
+        def __call__(self, x: float, pos: int | None = None) -> str:
+            return plain_power(self.inner(x, pos))
+
+        def format_data(self, value: float) -> str:
+            return str(self.inner.format_data(value))
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for get, put in (
+                (axis.get_major_formatter, axis.set_major_formatter),
+                (axis.get_minor_formatter, axis.set_minor_formatter),
+            ):
+                formatter = get()
+                if isinstance(formatter, LogFormatterSciNotation):
+                    put(_Plain(formatter))
 
 
 def save_raster(fig: Any, target: Any, dpi: float, **savefig_kwargs: Any) -> None:

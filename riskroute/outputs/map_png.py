@@ -128,7 +128,10 @@ def write_map_png(
     """risk_map.png (or plan.png with ``plan``): :func:`map_figure` saved as a PNG."""
     import matplotlib.pyplot as plt
 
+    from riskroute.outputs.figures import plain_log_labels
+
     fig = map_figure(outcome, plan=plan, title=title)
+    plain_log_labels(fig)
     fig.savefig(path, bbox_inches="tight", pad_inches=0.15)
     plt.close(fig)
 

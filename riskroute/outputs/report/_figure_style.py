@@ -36,8 +36,9 @@ def _figure(width_in: float, height_in: float):
 
 def figure_png(fig, dpi: int = _DPI) -> bytes:
     """The figure as PNG bytes (no timestamp metadata: identical figures give identical bytes)."""
-    from riskroute.outputs.figures import save_raster
+    from riskroute.outputs.figures import plain_log_labels, save_raster
 
+    plain_log_labels(fig)
     buffer = io.BytesIO()
     save_raster(fig, buffer, dpi, format="png", metadata={"Software": None})
     return buffer.getvalue()
