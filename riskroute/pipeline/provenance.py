@@ -5,6 +5,7 @@ File hashes, software versions, the route as flown and the people near it.
 
 from __future__ import annotations
 
+import functools
 import platform
 from typing import TYPE_CHECKING, Any
 
@@ -25,8 +26,14 @@ def software_versions() -> dict[str, str]:
     """Versions of riskroute and the libraries that shape its numbers.
 
     numba's and scipy's from their package metadata: a run that did not need them does not
-    import them.
+    import them. Read once per process (the metadata look-ups search every folder of
+    ``sys.path``: 7 ms a run); each call returns a new dict.
     """
+    return dict(_installed_versions())
+
+
+@functools.cache
+def _installed_versions() -> dict[str, str]:
     from importlib import metadata
 
     import pyproj
