@@ -340,7 +340,7 @@ def test_a_tile_basemap_is_a_layer_under_the_data_with_its_attribution(
         made = run_quick(config, tmp_path / "t", "json,csv,web", 500, url)
         assert made.exit_code in (0, 1), made.output
         browser.get((tmp_path / "t" / "map.html").as_uri())
-        WebDriverWait(browser, 20).until(lambda d: d.execute_script(loaded))
+        WebDriverWait(browser, 20, poll_frequency=0.05).until(lambda d: d.execute_script(loaded))
         assert server.requests > 0
         assert _errors(browser) == []
         shown = browser.execute_script(
