@@ -16,13 +16,14 @@ Compared after normalising what legitimately differs between two runs or machine
 ``/path/to/riskroute`` in the README. Nothing else: counts, numbers, verdicts and file lists
 must be the README's to the character.
 
-A plain ``riskroute ARGS`` command (no pipe, redirection, glob, variable or other shell syntax,
-:func:`in_process_args`) runs in this test's process through ``riskroute.cli.main``, the function
-the console script calls, with the same working folder, environment and interleaved output: a
-fresh interpreter would only add its start-up (0.5–1.5 s of imports per command; the blocks took
-85 s of CPU as processes, 58 s this way). The quick start (the block with the
-``readme-check`` directive) and every command with shell syntax run as real processes through
-bash, so the installed console script is run as the README shows it too.
+A plain ``riskroute ARGS`` command (no pipe, redirection, variable or other shell syntax,
+:func:`in_process_args`; globs are expanded by bash itself, :func:`globbed_args`) runs in this
+test's process through ``riskroute.cli.main``, the function the console script calls, with the
+same working folder, environment and interleaved output: a fresh interpreter would only add its
+start-up (0.5–1.5 s of imports per command; the blocks took 85 s of CPU as processes, 58 s this
+way). The quick start (the block with the ``readme-check`` directive) and every other command
+with shell syntax run as real processes through bash, so the installed console script is run as
+the README shows it too.
 
 The Markdown itself must be well formed (:func:`test_markdown_is_well_formed`): every fence that
 opens is closed, so prose and code cannot swap when the file is rendered.
@@ -246,6 +247,28 @@ def in_process_args(command: str) -> list[str] | None:
     return words[1:]
 
 
+#: the shell syntax that only expands words: globs
+GLOB = re.compile(r"[*?\[\]]")
+
+
+def globbed_args(command: str, cwd: Path, env: dict[str, str]) -> list[str] | None:
+    """The arguments of ``riskroute ARGS`` whose only shell syntax is globs, expanded by bash
+    itself (``printf '%s\\0'`` of the words, in ``cwd``: bash's matching and sort order), or
+    None for any other command."""
+    if in_process_args(GLOB.sub("", command)) is None or not GLOB.search(command):
+        return None
+    words = subprocess.run(
+        ["bash", "-c", "printf '%s\\0' " + command[len("riskroute ") :]],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    ).stdout
+    return words.split("\0")[:-1]
+
+
 def in_bash(command: str, cwd: Path, env: dict[str, str]) -> str:
     """What ``bash -c COMMAND`` prints (stdout and stderr interleaved)."""
     return subprocess.run(
@@ -306,6 +329,20 @@ def test_only_plain_riskroute_commands_run_in_process():
         assert in_process_args(command) is None, command
 
 
+def test_bash_expands_the_globs_of_a_riskroute_command(tmp_path):
+    for name in ("b_map.yaml", "b.yaml", "a.yaml", "notes.txt"):
+        (tmp_path / name).write_text("")
+    env = shell_environment(tmp_path)
+    got = globbed_args("riskroute check *.yaml --set 'a=[1]'", tmp_path, env)
+    listed = subprocess.run(
+        ["bash", "-c", "ls -d *.yaml"], cwd=tmp_path, env=env, capture_output=True, text=True
+    ).stdout.split()
+    assert got == ["check", *listed, "--set", "a=[1]"] and len(listed) == 3
+    assert globbed_args("riskroute check a.yaml", tmp_path, env) is None  # nothing to expand
+    assert globbed_args("riskroute check *.yaml | head -1", tmp_path, env) is None
+    assert globbed_args("ls *.yaml", tmp_path, env) is None
+
+
 def test_the_quick_start_runs_as_a_real_process():
     quick = [b for b in BLOCKS if b.quick_start]
     assert [c.command for b in quick for c in b.commands] == ["riskroute run configs/brooklyn.yaml"]
@@ -322,6 +359,8 @@ def test_shown_output_is_what_the_command_prints(block: Block, tmp_path: Path, m
     for command in block.commands:
         line = command.command.replace("/tmp/", f"{tmp_path}/")
         args = None if block.quick_start else in_process_args(line)
+        if args is None and not block.quick_start:
+            args = globbed_args(line, root, env)
         if args is None:
             printed = in_bash(line, root, env)
         else:
