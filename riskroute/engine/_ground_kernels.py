@@ -33,7 +33,7 @@ from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, ter
 #: numba renews a cached function only when its own file changes, and the cache holds the code
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
-NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "06e12855d1da4fad"}
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b905ab77523a7d82"}
 
 
 @njit(cache=True, parallel=True, nogil=True)

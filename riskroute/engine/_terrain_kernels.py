@@ -35,24 +35,34 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _locate(nodes, value):
-    """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped)."""
-    n = nodes.shape[0]
-    if n == 1:
-        return 0, 0.0
-    if value <= nodes[0]:
-        return 0, 0.0
-    if value >= nodes[n - 1]:
-        return n - 2, 1.0
-    lo = 0
-    hi = n - 1
+def _interval_in(heights, value, lo, hi):
+    """Node interval l in [lo, hi − 1] with ``heights[l] ≤ value < heights[l + 1]`` (clamped)."""
+    if value <= heights[lo]:
+        return lo
+    if value >= heights[hi]:
+        return hi - 1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if nodes[mid] <= value:
+        if heights[mid] <= value:
             lo = mid
         else:
             hi = mid
+    return lo
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _locate(nodes, value):
+    """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped): the interval
+    of :func:`_interval_in` over all nodes, the weight clamped to [0, 1] (NaN stays NaN)."""
+    n = nodes.shape[0]
+    if n == 1:
+        return 0, 0.0
+    lo = _interval_in(nodes, value, 0, n - 1)
     w = (value - nodes[lo]) / (nodes[lo + 1] - nodes[lo])
+    if w < 0.0:
+        w = 0.0
+    elif w > 1.0:
+        w = 1.0
     return lo, w
 
 
@@ -271,22 +281,6 @@ def _bisect_root(dem, width, height, ca, ra, cb, rb, z, h_l, dh, s0, tol):
         else:
             hi = mid
     return hi, _terrain(dem, width, height, ca + hi * (cb - ca), ra + hi * (rb - ra))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _interval_in(heights, value, lo, hi):
-    """Node interval l in [lo, hi − 1] with ``heights[l] ≤ value < heights[l + 1]`` (clamped)."""
-    if value <= heights[lo]:
-        return lo
-    if value >= heights[hi]:
-        return hi - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if heights[mid] <= value:
-            lo = mid
-        else:
-            hi = mid
-    return lo
 
 
 @njit(cache=True, nogil=True, inline="always")
