@@ -42,3 +42,23 @@ def geotiff_profile(
     if width >= TILE and height >= TILE:
         profile.update(tiled=True, blockxsize=TILE, blockysize=TILE)
     return profile
+
+
+def ignore_spurious_georeferencing_warning() -> None:
+    """Silence, process-wide, rasterio's spurious ``NotGeoreferencedWarning`` of an in-memory
+    reproject ("Dataset has no geotransform, gcps, or rpcs"), before each array reprojection.
+
+    ``rasterio.warp.reproject`` of a NumPy array builds in-memory datasets and sometimes warns
+    before it has set their transform, mostly in threads (Dask's workers, a fleet's routes;
+    opendatacube/odc-geo#131); the transforms riskroute passes are always set. The filter is
+    process-wide because ``warnings.catch_warnings`` is not thread-safe: restored by one thread
+    while another warns, it lets the warning through. ``filterwarnings`` replaces an equal
+    filter, so calling this often adds one entry.
+    """
+    import warnings
+
+    from rasterio.errors import NotGeoreferencedWarning
+
+    warnings.filterwarnings(
+        "ignore", message="Dataset has no geotransform", category=NotGeoreferencedWarning
+    )

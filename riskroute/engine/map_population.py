@@ -126,6 +126,10 @@ def _warp_block(
     from rasterio.warp import Resampling, reproject, transform_bounds
     from rasterio.windows import Window, from_bounds
 
+    from riskroute.raster_profile import ignore_spurious_georeferencing_warning
+
+    ignore_spurious_georeferencing_warning()
+
     r = dst_transform.a
     x0, y1 = dst_transform.c, dst_transform.f
     x1, y0 = x0 + shape[1] * r, y1 - shape[0] * r

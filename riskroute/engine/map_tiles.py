@@ -94,15 +94,7 @@ def map_tile(
         cols + 2 pad); ``peak_rss_mb`` (of the worker process so far [MB]).
     """
     import resource
-    import warnings
 
-    from rasterio.errors import NotGeoreferencedWarning
-
-    # rasterio's reproject warns from its in-memory source before it sets its transform (seen
-    # in Dask's worker threads only); the transforms passed are always set
-    warnings.filterwarnings(
-        "ignore", message="Dataset has no geotransform", category=NotGeoreferencedWarning
-    )
     pop_path, units, nodata, band = population_source
     wkt, coefficients, width, height, resolution, frame = grid_source
     grid = MapGrid(

@@ -154,6 +154,8 @@ def _overlay(values: np.ndarray, transform: Any, crs: Any, cmap: str) -> dict[st
     import pyproj
     import rasterio.warp
 
+    from riskroute.raster_profile import ignore_spurious_georeferencing_warning
+
     values = np.asarray(values, dtype=np.float64)
     positive = values[np.isfinite(values) & (values > 0)]
     if positive.size == 0:
@@ -177,6 +179,7 @@ def _overlay(values: np.ndarray, transform: Any, crs: Any, cmap: str) -> dict[st
         crs, web, width, height, dst_width=out_width, dst_height=out_height, **bounds
     )
     warped = np.full((out_height, out_width), np.nan)
+    ignore_spurious_georeferencing_warning()
     rasterio.warp.reproject(
         np.where(np.isfinite(values), values, np.nan),
         warped,

@@ -23,3 +23,36 @@ def test_tiled_only_when_a_tile_fits_each_way_and_options_pass_through(tmp_path)
     with rasterio.open(path) as src:
         assert src.block_shapes == [(TILE, TILE)] and src.compression.name == "deflate"
         assert src.read(1)[-1, -1] == TILE * TILE - 1 and src.transform == GRID
+
+
+def test_the_spurious_reproject_warning_is_silenced_process_wide_and_only_it():
+    """rasterio's "Dataset has no geotransform" warning of an in-memory reproject is ignored in
+    every thread once an array reprojection ran (the web map's overlay), and any other
+    NotGeoreferencedWarning still shows."""
+    import threading
+    import warnings
+
+    from affine import Affine
+    from rasterio.errors import NotGeoreferencedWarning
+
+    from riskroute.outputs.web_map import _overlay
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        values = np.zeros((8, 8))
+        values[3, 4] = 5.0
+        overlay = _overlay(
+            values, Affine(100.0, 0, 583_000.0, 0, -100.0, 4_507_000.0), "EPSG:32618", "viridis"
+        )
+        assert overlay is not None
+
+        def warn(message):
+            warnings.warn(message, NotGeoreferencedWarning, stacklevel=1)
+
+        for message in ("Dataset has no geotransform, gcps, or rpcs.", "Another warning"):
+            thread = threading.Thread(target=warn, args=(message,))
+            thread.start()
+            thread.join()
+    assert [str(w.message) for w in seen if w.category is NotGeoreferencedWarning] == [
+        "Another warning"
+    ]
