@@ -14,6 +14,7 @@ config parameter, models, data provenance, software, method and references).
 
 from __future__ import annotations
 
+import functools
 import math
 from pathlib import Path
 from typing import Any
@@ -38,7 +39,11 @@ __all__ = [
 ]
 
 
+@functools.cache
 def _environment():
+    """The report's Jinja2 environment, made once per process: it keeps its compiled templates
+    (compiling report.html.j2 took about 0.1 s of every report) and recompiles one whose file
+    changed."""
     import jinja2
 
     env = jinja2.Environment(
