@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import csv
+import functools
 import io
 import json
 from collections.abc import Iterable, Sequence
@@ -200,6 +201,19 @@ def _map_png(
     return figure_png(fleet_map_figure(totals, lines, basemap))
 
 
+@functools.cache
+def _environment() -> Any:
+    """fleet.html's Jinja2 environment, made once per process (it keeps the compiled template)."""
+    import jinja2
+
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("riskroute", "templates"),
+        autoescape=jinja2.select_autoescape(["html", "j2"]),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+    )
+
+
 def fleet_html(
     totals: dict[str, Any],
     lines: dict[str, list[list[float]]],
@@ -209,16 +223,9 @@ def fleet_html(
     """fleet.html: the figures, the map of the network (over ``basemap`` when given) and the
     ranking table; a relative link to ``web_page`` (the fleet's map.html, written next to it)
     when given."""
-    import jinja2
-
     from riskroute import __version__
 
-    env = jinja2.Environment(
-        loader=jinja2.PackageLoader("riskroute", "templates"),
-        autoescape=jinja2.select_autoescape(["html", "j2"]),
-        undefined=jinja2.StrictUndefined,
-        trim_blocks=True,
-    )
+    env = _environment()
     png = _map_png(totals, lines, basemap)
     return env.get_template("fleet.html.j2").render(
         s=totals,
