@@ -22,6 +22,7 @@ centre is at ``(c + 0.5, r + 0.5)``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import OrderedDict
 from pathlib import Path
@@ -65,6 +66,25 @@ UNITS: tuple[str, ...] = ("people_per_cell", "people_per_km2", "people_per_m2")
 NODATA_POLICIES: tuple[str, ...] = ("error", "zero")
 
 _WGS84 = pyproj.CRS.from_epsg(4326)
+
+
+@functools.lru_cache(maxsize=32)
+def _crs_and_transformers(
+    wkt: str,
+) -> tuple[pyproj.CRS, pyproj.Transformer, pyproj.Transformer]:
+    """The CRS of a raster's WKT and its transformers lon/lat → CRS and back (``always_xy``).
+
+    Made once per CRS and process: building the two transformers took about 1 ms of every
+    raster opened, and a run opens its raster two to four times. pyproj's CRS and Transformer
+    are thread-safe (pyproj 3.1+), so the threads of a fleet may share them. A WKT pyproj
+    cannot read raises ``CRSError`` (not cached).
+    """
+    crs = pyproj.CRS.from_user_input(wkt)
+    return (
+        crs,
+        pyproj.Transformer.from_crs(_WGS84, crs, always_xy=True),
+        pyproj.Transformer.from_crs(crs, _WGS84, always_xy=True),
+    )
 
 
 #: densest plausible population [people/m²]: a packed standing crowd; more means wrong units
@@ -150,7 +170,7 @@ class PopulationRaster(RasterGrid):
         self.nodata_value: float | None = None if dataset.nodata is None else float(dataset.nodata)
         self._mask_flags = dataset.mask_flag_enums[band - 1]
         try:
-            self.crs = pyproj.CRS.from_user_input(dataset.crs.to_wkt())
+            self.crs, self._to_crs, self._to_lonlat = _crs_and_transformers(dataset.crs.to_wkt())
         except pyproj.exceptions.CRSError as exc:
             raise InputError(
                 f"its CRS cannot be understood ({exc}); assign a standard one with "
@@ -158,8 +178,6 @@ class PopulationRaster(RasterGrid):
                 file=path,
             ) from None
         self._is_geographic = bool(self.crs.is_geographic)
-        self._to_crs = pyproj.Transformer.from_crs(_WGS84, self.crs, always_xy=True)
-        self._to_lonlat = pyproj.Transformer.from_crs(self.crs, _WGS84, always_xy=True)
         self._geod = pyproj.Geod(ellps="WGS84")
         ellipsoid = self.crs.ellipsoid
         self._ellps_a = float(ellipsoid.semi_major_metre) if ellipsoid is not None else 6378137.0
