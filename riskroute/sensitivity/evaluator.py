@@ -129,8 +129,8 @@ def _needs_whole_engine(config: Config) -> bool:
     )
 
 
-def _section_key(config: Config, *names: str) -> str:
-    data = config.to_dict()
+def _section_key(data: dict[str, Any], *names: str) -> str:
+    """The JSON of the sections ``names`` of an effective config dict (a stage's cache key)."""
     return json.dumps([data.get(name) for name in names], sort_keys=True, default=str)
 
 
@@ -181,10 +181,10 @@ class Evaluator:
         self._rasters.clear()
 
     # ------------------------------------------------------------------ stages
-    def _route(self, config: Config) -> tuple[str, Any, Any]:
+    def _route(self, config: Config, data: dict[str, Any]) -> tuple[str, Any, Any]:
         from riskroute.engine.tables import plan_nodes
 
-        key = _section_key(config, "route")
+        key = _section_key(data, "route")
         if key not in self._routes:
             self.builds["routes"] += 1
             _, samples = route_samples_from_config(config)
@@ -193,11 +193,13 @@ class Evaluator:
         samples, plan = self._routes[key]
         return key, samples, plan
 
-    def _common_numbers(self, config: Config, descent: Any) -> tuple[str, Any, Any, Any]:
+    def _common_numbers(
+        self, config: Config, data: dict[str, Any], descent: Any
+    ) -> tuple[str, Any, Any, Any]:
         from riskroute.engine.draws import draw_common_numbers
 
         vertical = descent.vertical_speed
-        key = json.dumps([_section_key(config, "simulation", "wind"), vertical.mean, vertical.std])
+        key = json.dumps([_section_key(data, "simulation", "wind"), vertical.mean, vertical.std])
         if key not in self._draws:
             self.builds["draws"] += 1
             wind, height = wind_model_from_config(config)
@@ -208,8 +210,8 @@ class Evaluator:
         draws, height = self._draws[key]
         return key, draws, height, vertical
 
-    def _raster(self, config: Config) -> tuple[str, _CachedRaster]:
-        key = _section_key(config, "population") + str(config.population_path)
+    def _raster(self, config: Config, data: dict[str, Any]) -> tuple[str, _CachedRaster]:
+        key = _section_key(data, "population") + str(config.population_path)
         if key not in self._rasters:
             self.builds["rasters"] += 1
             raster = self._stack.enter_context(population_raster_from_config(config))
@@ -256,11 +258,12 @@ class Evaluator:
         if _needs_whole_engine(config):
             return self._whole_run(config, values, population_scale, wind_scale, started)
 
-        route_key, samples, plan = self._route(config)
+        data = config.to_dict()  # once: every stage's key is some of its sections
+        route_key, samples, plan = self._route(config, data)
         descent = descent_setup_from_config(config)
-        draws_key, draws, height, _ = self._common_numbers(config, descent)
+        draws_key, draws, height, _ = self._common_numbers(config, data, descent)
         harm = harm_model_from_config(config)
-        raster_key, raster = self._raster(config)
+        raster_key, raster = self._raster(config, data)
         problem = RiskProblem(
             samples=samples,
             descent=descent,
@@ -276,8 +279,8 @@ class Evaluator:
             sample_spacing_m=config.route.sample_spacing_m,
             allow_coarse_spacing="route.sample_spacing_m" in config.allow_extreme,
         )
-        table_key = json.dumps([route_key, draws_key, repr(descent), _section_key(config, "harm")])
-        frames_key = (route_key, raster_key, _section_key(config, "wind"))
+        table_key = json.dumps([route_key, draws_key, repr(descent), _section_key(data, "harm")])
+        frames_key = (route_key, raster_key, _section_key(data, "wind"))
         result_key = json.dumps([table_key, *frames_key, wind_scale])
         if result_key in self._results:  # only exact multipliers changed: no run at all
             self._results.move_to_end(result_key)
