@@ -175,16 +175,31 @@ def within_distance(hit: np.ndarray, sampling: tuple[float, float], radius: floa
 MAX_TOTAL_CELLS = 50_000_000
 
 
+#: totals summed in this process, by (file SHA-256, units, nodata policy, band): a fleet's
+#: routes, a check of many configs and the runs of one process share a raster, whose sum was a
+#: fifth of a short run; the file's hash is the one its provenance records
+_TOTALS: dict[tuple[str, str, str, int], float] = {}
+_TOTALS_KEPT = 32
+
+
 def total_people(raster: PopulationRaster, block: int = 1024) -> float | None:
     """Σ density × true cell area over the whole raster [people] (nodata: none); None for a
     raster of more than :data:`MAX_TOTAL_CELLS` cells, and for one read by URL (the sum would
-    download the whole file)."""
+    download the whole file). Summed once per file content and reading in a process."""
     if raster.width * raster.height > MAX_TOTAL_CELLS or isinstance(raster.path, str):
         return None
+    digest = raster.sha256()
+    key = (str(digest), str(raster.units), str(raster.nodata_policy), int(raster.band))
+    if digest is not None and key in _TOTALS:
+        return _TOTALS[key]
     total = 0.0
     for r0 in range(0, raster.height, block):
         for c0 in range(0, raster.width, block):
             window = Window(c0, r0, min(block, raster.width - c0), min(block, raster.height - r0))
             density = np.nan_to_num(raster.read_density(window))
             total += float(np.sum(density * raster.cell_area_window(window), dtype=np.float64))
+    if digest is not None:
+        if len(_TOTALS) >= _TOTALS_KEPT:
+            _TOTALS.pop(next(iter(_TOTALS)))
+        _TOTALS[key] = total
     return total
