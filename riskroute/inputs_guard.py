@@ -93,15 +93,26 @@ def refuse_urls(urls: Iterable[tuple[str, str]], root: Path, *, file: str | Path
 
 def same_file(a: Path, b: Path) -> bool:
     """Whether ``a`` and ``b`` are one file: the same resolved path, or the same inode."""
+    return _same(_identity(a), _identity(b))
+
+
+def _identity(path: Path) -> tuple[Path, tuple[int, int] | None] | None:
+    """A path's resolved form and its (device, inode) when it exists; None for a symlink loop."""
     try:
-        if Path(a).resolve() == Path(b).resolve():
-            return True
+        resolved = Path(path).resolve()
     except (OSError, RuntimeError):  # a symlink loop
-        return False
+        return None
     try:
-        return os.path.samefile(a, b)
+        status = os.stat(path)
     except OSError:
+        return resolved, None
+    return resolved, (status.st_dev, status.st_ino)
+
+
+def _same(a: tuple | None, b: tuple | None) -> bool:
+    if a is None or b is None:
         return False
+    return a[0] == b[0] or (a[1] is not None and a[1] == b[1])
 
 
 def refuse_outputs_replacing_inputs(
@@ -129,10 +140,12 @@ def refuse_outputs_replacing_inputs(
     InputError
         Naming the output, the input and its key.
     """
-    inputs = list(inputs)
+    # each path resolved and looked up once (not once per pair)
+    known = [(key, path, _identity(path)) for key, path in inputs]
     for output in outputs:
-        for key, path in inputs:
-            if same_file(output, path):
+        identity = _identity(output)
+        for key, path, input_identity in known:
+            if _same(identity, input_identity):
                 raise InputError(
                     f"the output {output} would replace the input {key} ({path}); choose "
                     "another output folder or file, or move the input",
