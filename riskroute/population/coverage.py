@@ -178,7 +178,7 @@ MAX_TOTAL_CELLS = 50_000_000
 #: totals summed in this process, by (file SHA-256, units, nodata policy, band): a fleet's
 #: routes, a check of many configs and the runs of one process share a raster, whose sum was a
 #: fifth of a short run; the file's hash is the one its provenance records
-_TOTALS: dict[tuple[str, str, str, int], float] = {}
+_TOTALS: dict[tuple[str | None, str, str, int], float] = {}
 _TOTALS_KEPT = 32
 
 
@@ -188,9 +188,9 @@ def total_people(raster: PopulationRaster, block: int = 1024) -> float | None:
     download the whole file). Summed once per file content and reading in a process."""
     if raster.width * raster.height > MAX_TOTAL_CELLS or isinstance(raster.path, str):
         return None
-    digest = raster.sha256()
-    key = (str(digest), str(raster.units), str(raster.nodata_policy), int(raster.band))
-    if digest is not None and key in _TOTALS:
+    # a local file here (a URL returned above), so the hash is never None
+    key = (raster.sha256(), raster.units, raster.nodata_policy, raster.band)
+    if key in _TOTALS:
         return _TOTALS[key]
     total = 0.0
     for r0 in range(0, raster.height, block):
@@ -198,8 +198,7 @@ def total_people(raster: PopulationRaster, block: int = 1024) -> float | None:
             window = Window(c0, r0, min(block, raster.width - c0), min(block, raster.height - r0))
             density = np.nan_to_num(raster.read_density(window))
             total += float(np.sum(density * raster.cell_area_window(window), dtype=np.float64))
-    if digest is not None:
-        if len(_TOTALS) >= _TOTALS_KEPT:
-            _TOTALS.pop(next(iter(_TOTALS)))
-        _TOTALS[key] = total
+    if len(_TOTALS) >= _TOTALS_KEPT:
+        _TOTALS.pop(next(iter(_TOTALS)))
+    _TOTALS[key] = total
     return total
