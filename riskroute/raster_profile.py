@@ -1,4 +1,5 @@
-"""The creation options of every GeoTIFF riskroute writes (float data, lossless)."""
+"""How riskroute drives rasterio, in one place: the creation options of every GeoTIFF it writes
+(float data, lossless) and the one warning filter of its array reprojections."""
 
 from __future__ import annotations
 
