@@ -36,6 +36,55 @@ from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, ter
 NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b905ab77523a7d82"}
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _shelter_harm(
+    out_d,  # (n, N) impact distances [m], read
+    out_t,  # (n, N) fall times [s], read
+    out_h,  # (n, N) A_c·P_F [m²], written at (i, j)
+    i,
+    j,
+    we,  # wind drift velocity east of the draw at the sample, f_w·w_e [m/s]
+    wn,
+    ce,  # course east, north of the sample (unit vector)
+    cn,
+    harm,
+    shelter_nodes,
+    a0,
+    a1,
+    w,
+    lf,
+    wf,
+    shelter,
+    sh_width,
+    sh_height,
+    col0,  # fractional column and row of the sample in the shelter window
+    row0,
+    sh_jac,  # (n, 2, 2) [pixel/m]
+):
+    """Write A_c·P_F of draw j of sample i at the shelter of the cell its impact lands in (from
+    ``out_d``, ``out_t``), the linear interpolation between shelter nodes; 0 when the cell has no
+    value. Return 1 for a draw without a shelter value, else 0."""
+    dd = out_d[i, j]
+    tt = out_t[i, j]
+    e = dd * ce + we * tt
+    nn = dd * cn + wn * tt
+    col = col0 + sh_jac[i, 0, 0] * e + sh_jac[i, 0, 1] * nn
+    row = row0 + sh_jac[i, 1, 0] * e + sh_jac[i, 1, 1] * nn
+    value = math.nan
+    if col >= 0.0 and row >= 0.0 and col < sh_width and row < sh_height:
+        value = shelter[int(row) * sh_width + int(col)]
+    if value != value:
+        out_h[i, j] = 0.0
+        return 1
+    s_index, s_weight = _locate(shelter_nodes, value)
+    h0 = _blend(harm[s_index], a0, a1, w, lf, wf, j)
+    if s_weight > 0.0 and shelter_nodes.shape[0] > 1:
+        h1 = _blend(harm[s_index + 1], a0, a1, w, lf, wf, j)
+        h0 = (1.0 - s_weight) * h0 + s_weight * h1
+    out_h[i, j] = h0
+    return 0
+
+
 @njit(cache=True, parallel=True, nogil=True)
 def ground_rows(
     heights,  # (L,) height-of-fall nodes [m], ascending
@@ -79,7 +128,6 @@ def ground_rows(
     """
     n = agl.shape[0]
     n_draws = wind_east.shape[0]
-    n_shelter = shelter_nodes.shape[0]
     with_terrain = dem.shape[0] > 0
     with_shelter = shelter.shape[0] > 0
     out_d = np.empty((n, n_draws))
@@ -116,6 +164,25 @@ def ground_rows(
         else:
             out_fall[i, :] = agl[i]
         l_flat, w_flat = _locate(heights, agl[i])
+        if not with_terrain:
+            # flat ground: every draw falls the same height, so d and t are one pass each over
+            # the draws (contiguous, vectorised); the shelter look-up reads them back
+            for j in range(n_draws):
+                out_d[i, j] = _blend(distance, a0, a1, w, l_flat, w_flat, j)
+            for j in range(n_draws):
+                out_t[i, j] = _blend(fall_time, a0, a1, w, l_flat, w_flat, j)
+            if not with_shelter:
+                for j in range(n_draws):
+                    out_h[i, j] = _blend(harm[0], a0, a1, w, l_flat, w_flat, j)
+            else:
+                for j in range(n_draws):
+                    s_lost_here += _shelter_harm(
+                        out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,
+                        harm, shelter_nodes, a0, a1, w, l_flat, w_flat, shelter, sh_width,
+                        sh_height, sh_col[i], sh_row[i], sh_jac,
+                    )  # fmt: skip
+            s_lost[i] = s_lost_here
+            continue
         for j in range(n_draws):
             we = fw * wind_east[j]
             wn = fw * wind_north[j]
@@ -123,30 +190,15 @@ def ground_rows(
             wf = w_flat
             if with_terrain:
                 lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
-            dd = _blend(distance, a0, a1, w, lf, wf, j)
-            tt = _blend(fall_time, a0, a1, w, lf, wf, j)
-            out_d[i, j] = dd
-            out_t[i, j] = tt
-            s_index = 0
-            s_weight = 0.0
+            out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
+            out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
             if with_shelter:
-                e = dd * ce + we * tt
-                nn = dd * cn + wn * tt
-                col = sh_col[i] + sh_jac[i, 0, 0] * e + sh_jac[i, 0, 1] * nn
-                row = sh_row[i] + sh_jac[i, 1, 0] * e + sh_jac[i, 1, 1] * nn
-                value = math.nan
-                if col >= 0.0 and row >= 0.0 and col < sh_width and row < sh_height:
-                    value = shelter[int(row) * sh_width + int(col)]
-                if value != value:
-                    s_lost_here += 1
-                    out_h[i, j] = 0.0
-                    continue
-                s_index, s_weight = _locate(shelter_nodes, value)
-            h0 = _blend(harm[s_index], a0, a1, w, lf, wf, j)
-            if s_weight > 0.0 and n_shelter > 1:
-                h1 = _blend(harm[s_index + 1], a0, a1, w, lf, wf, j)
-                h0 = (1.0 - s_weight) * h0 + s_weight * h1
-            out_h[i, j] = h0
+                s_lost_here += _shelter_harm(
+                    out_d, out_t, out_h, i, j, we, wn, ce, cn, harm, shelter_nodes, a0, a1, w,
+                    lf, wf, shelter, sh_width, sh_height, sh_col[i], sh_row[i], sh_jac,
+                )  # fmt: skip
+            else:
+                out_h[i, j] = _blend(harm[0], a0, a1, w, lf, wf, j)
         t_lost[i] = lost_here
         s_lost[i] = s_lost_here
     return out_d, out_t, out_h, out_fall, t_lost, s_lost
