@@ -120,7 +120,9 @@ def ground_rows(
     sh_jac,
     tol,  # bisection tolerance on H where the closed form does not apply [m]
 ):
-    """Return ``(dist, time, harm, fall_height, terrain_lost, shelter_lost)``, (n, N) and (n,).
+    """Return ``(dist, time, harm, fall_height, terrain_lost, shelter_lost)``, (n, N) and (n,);
+    ``fall_height`` is (n, 1) without terrain, where every draw falls the sample's height above
+    ground (a row per draw would only be that value N times: 8 bytes a draw written and read).
 
     ``terrain_lost[i]`` counts draws whose fall left the terrain window or met nodata (their
     fall height is the sample's height above ground); ``shelter_lost[i]`` the draws whose impact
@@ -133,7 +135,7 @@ def ground_rows(
     out_d = np.empty((n, n_draws))
     out_t = np.empty((n, n_draws))
     out_h = np.empty((n, n_draws))
-    out_fall = np.empty((n, n_draws))
+    out_fall = np.empty((n, n_draws if with_terrain else 1))
     t_lost = np.zeros(n, dtype=np.int64)
     s_lost = np.zeros(n, dtype=np.int64)
     for i in prange(n):
@@ -162,7 +164,7 @@ def ground_rows(
                 tol, out_fall[i], nodes,
             )  # fmt: skip
         else:
-            out_fall[i, :] = agl[i]
+            out_fall[i, 0] = agl[i]
         l_flat, w_flat = _locate(heights, agl[i])
         if not with_terrain:
             # flat ground: every draw falls the same height, so d and t are one pass each over

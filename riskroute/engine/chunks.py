@@ -108,7 +108,6 @@ class _GroundSums:
     """Per-sample results of the ground step: mean height of fall, lost draws, mean harm."""
 
     fall_mean: np.ndarray
-    fall_min: np.ndarray
     terrain_lost: np.ndarray
     shelter_lost: np.ndarray
     harm_sum: float = 0.0
@@ -116,9 +115,7 @@ class _GroundSums:
 
     @classmethod
     def empty(cls, n: int) -> _GroundSums:
-        return cls(
-            np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64)
-        )
+        return cls(np.zeros(n), np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64))
 
     def add(
         self,
@@ -129,8 +126,8 @@ class _GroundSums:
         terrain_lost: np.ndarray,
         shelter_lost: np.ndarray,
     ) -> None:
+        """Record the rows of samples [lo, hi): ``fall`` (n, N), or (n, 1) without terrain."""
         self.fall_mean[lo:hi] = fall.mean(axis=1)
-        self.fall_min[lo:hi] = fall.min(axis=1)
         self.terrain_lost[lo:hi] = terrain_lost
         self.shelter_lost[lo:hi] = shelter_lost
         self.harm_sum += float(harm.sum())
@@ -213,16 +210,19 @@ def _sample_frames(problem: RiskProblem) -> _SampleFrames:
 
 
 def _footprint(
-    tables: CompactTables,
+    tables: CompactTables | None,
     plan: NodePlan,
     draws: Draws,
     frames: _SampleFrames,
     ground: GroundStep | None = None,
 ) -> _Footprint:
-    """Largest impact distance of each sample (wind drift included) and its pixel box."""
+    """Largest impact distance of each sample (wind drift included) and its pixel box (from the
+    ground step's radii when there is one, else from ``tables``)."""
     if ground is not None:
         reach = np.abs(frames.jacobian).sum(axis=2) * ground.radius[:, None]
         return _Footprint(ground.radius, frames.origin_px - reach, frames.origin_px + reach)
+    if tables is None:
+        raise ValueError("the footprint needs the compact tables or a ground step")
     wind_speed = np.hypot(draws.wind_east, draws.wind_north)
     row_radius = tables.footprint_radius(wind_speed)
     corner_radius = np.where(plan.node_weights > 0.0, row_radius[plan.node_rows], 0.0)
@@ -253,7 +253,7 @@ def _run_chunks(
     problem: RiskProblem,
     draws: Draws,
     plan: NodePlan,
-    tables: CompactTables,
+    tables: CompactTables | None,
     frames: _SampleFrames,
     footprint: _Footprint,
     threads: int,
@@ -269,8 +269,10 @@ def _run_chunks(
 
     ``ranges``: runs of samples ``[start, stop)`` and the population raster each reads (all on
     one grid); default: every sample on ``problem.population``. Samples outside the ranges
-    keep zeros.
+    keep zeros. ``tables`` may be None with a ``ground`` step (its rows replace them).
     """
+    if tables is None and ground is None:
+        raise ValueError("the route loop needs the compact tables or a ground step")
     if compiled is None:
         compiled = use_compiled_kernel(problem.samples.lon.size, draws.n)
     route_chunk: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
@@ -313,10 +315,12 @@ def _run_chunks(
             col = np.ascontiguousarray(origin_px[lo:hi, 0] - window.col_off)
             row = np.ascontiguousarray(origin_px[lo:hi, 1] - window.row_off)
             grid = np.zeros((n_blocks, density.size if impact_tiles is not None else 0))
-            node_rows = plan.node_rows[lo:hi]
-            node_weights = plan.node_weights[lo:hi]
-            distance, fall_time, harm = tables.distance, tables.fall_time, tables.harm
-            if ground is not None:
+            if ground is None:
+                assert tables is not None  # checked above
+                node_rows = plan.node_rows[lo:hi]
+                node_weights = plan.node_weights[lo:hi]
+                distance, fall_time, harm = tables.distance, tables.fall_time, tables.harm
+            else:
                 distance, fall_time, harm, fall, t_lost, s_lost = ground.rows(
                     lo, hi, frames.course_east, frames.course_north, frames.wind_factor, draws
                 )
@@ -395,12 +399,14 @@ def _combine(
     problem: RiskProblem,
     draws: Draws,
     plan: NodePlan,
-    tables: CompactTables,
+    tables: CompactTables | None,
     frames: _SampleFrames,
     footprint: _Footprint,
     sums: _ChunkSums,
 ) -> RiskResult:
-    """Flight totals, their 95 % intervals (from the per-draw totals) and the result."""
+    """Flight totals, their 95 % intervals (from the per-draw totals) and the result (without
+    ``tables``, a ground step's run, ``mean_harm_area_m2`` is the ground rows', set by the
+    caller)."""
     samples = problem.samples
     n_samples = samples.lon.size
     flight_time = float(np.sum(samples.dt_s))
@@ -433,7 +439,11 @@ def _combine(
             "speed_nodes": int(plan.speed_nodes.size),
             "altitude_nodes": int(plan.altitude_nodes.size),
             "table_rows": int(plan.node_speed.size),
-            "mean_harm_area_m2": _mean_harm(tables, plan.node_rows, plan.node_weights),
+            "mean_harm_area_m2": (
+                _mean_harm(tables, plan.node_rows, plan.node_weights)
+                if tables is not None
+                else float("nan")
+            ),
         },
     )
 

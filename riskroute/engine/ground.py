@@ -25,11 +25,14 @@ from rasterio.windows import Window
 from riskroute.descent import ballistic_descent
 from riskroute.engine.draws import Draws
 from riskroute.engine.tables import (
+    MAX_TABLE_VALUE,
     DescentSetup,
     NodePlan,
     _drag_factors,
     _horizontal_speeds,
+    all_finite,
     locate_on_nodes,
+    non_finite_tables_error,
 )
 from riskroute.errors import InputError
 from riskroute.formatting import format_lonlat
@@ -179,6 +182,32 @@ def build_ground_tables(
     return GroundTables(heights, shelter_nodes, speed_rows, distance, fall_time, harm_table)
 
 
+def check_ground_tables(tables: GroundTables, speed_nodes: np.ndarray, setup: DescentSetup) -> None:
+    """Refuse ground tables with NaN, inf or float32-overflowing entries, as
+    :func:`riskroute.engine.tables.check_tables` refuses the compact tables: the error names the
+    first bad (speed node, height node) and the descent inputs.
+
+    Raises
+    ------
+    NonFiniteTablesError
+    """
+    row_speed = np.empty(tables.distance.shape[0])
+    for k, row in enumerate(tables.speed_rows):
+        if row >= 0:
+            row_speed[row] = speed_nodes[k]
+    for table in ("distance", "fall_time", "harm"):
+        values = getattr(tables, table)
+        if all_finite(values):
+            continue
+        bad = ~(np.abs(values) <= MAX_TABLE_VALUE)
+        if table == "harm":
+            bad = bad.any(axis=0)  # over the shelter nodes
+        row, node = np.unravel_index(int(np.argmax(bad.any(axis=2))), bad.shape[:2])
+        raise non_finite_tables_error(
+            table, float(row_speed[row]), float(tables.heights[node]), setup
+        )
+
+
 @dataclass
 class GroundStep:
     """Per-sample inputs of the ground step and the tables (built by :meth:`prepare`)."""
@@ -288,6 +317,7 @@ class GroundStep:
         tables = build_ground_tables(
             setup, harm, draws, plan.speed_nodes, used, heights, shelter_nodes
         )
+        check_ground_tables(tables, plan.speed_nodes, setup)
         if terrain is not None:
             tables = tables.with_node_steps(wind_speed)
         fall_cap = (elevation - terrain_min) if terrain is not None else agl

@@ -138,12 +138,20 @@ def _ballistic_route_risk(
     stopwatch.lap("draws")
     samples = problem.samples
     plan = plan_nodes(samples.speed_mps, samples.altitude_m, samples.dt_s)
-    tables = _build_tables(problem, draws, plan, threads)
+    with_ground = problem.terrain is not None or problem.shelter is not None
+    # a ground step reads its own tables (GroundStep.prepare, checked finite there); the compact
+    # tables are then only the first check of the descent inputs, which the terrain's reach is
+    # computed from before the ground tables exist: without terrain they are not built
+    tables = (
+        _build_tables(problem, draws, plan, threads)
+        if problem.terrain is not None or not with_ground
+        else None
+    )
     stopwatch.lap("tables")
     frames = _sample_frames(problem)
     stopwatch.lap("frames")
     ground = None
-    if problem.terrain is not None or problem.shelter is not None:
+    if with_ground:
         ground = GroundStep.prepare(
             samples=samples,
             terrain_elevation=problem.terrain_elevation_m,
@@ -237,8 +245,9 @@ def _ballistic_route_risk(
         result.mean_fall_height_m = sums.ground.fall_mean
         result.extras["height_nodes"] = int(ground.tables.heights.size)
         result.extras["shelter_nodes"] = [float(v) for v in ground.tables.shelter_nodes]
-        if sums.ground.harm_count:
-            result.extras["mean_harm_area_m2"] = sums.ground.harm_sum / sums.ground.harm_count
+        result.extras["mean_harm_area_m2"] = (
+            sums.ground.harm_sum / sums.ground.harm_count if sums.ground.harm_count else 0.0
+        )
     result.sample_spacing_m = problem.sample_spacing_m
     result.largest_sample_spacing_m = limit
     result.warnings = warnings

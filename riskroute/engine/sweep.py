@@ -38,7 +38,7 @@ def _sweep_hours(
     problem: RiskProblem,
     draws: Draws,
     plan: NodePlan,
-    tables: CompactTables,
+    tables: CompactTables | None,
     frames: _SampleFrames,
     footprint: _Footprint,
     threads: int,

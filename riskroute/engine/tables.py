@@ -33,10 +33,12 @@ __all__ = [
     "DescentSetup",
     "NodePlan",
     "NonFiniteTablesError",
+    "all_finite",
     "build_compact_tables",
     "check_tables",
     "interpolation_nodes",
     "locate_on_nodes",
+    "non_finite_tables_error",
     "plan_nodes",
     "sample_nodes",
 ]
@@ -373,6 +375,22 @@ def build_compact_tables(
     )
 
 
+#: the tables a descent's numbers are in, and what each holds (for the error)
+_TABLE_QUANTITIES = (
+    ("distance", "impact distance"),
+    ("fall_time", "fall time"),
+    ("harm", "expected casualty area A_c·P_F"),
+)
+
+
+def all_finite(values: np.ndarray) -> bool:
+    """No NaN, inf or float32-overflowing entry in ``values`` (max and min propagate NaN: one
+    pass each, no temporary, for the usual all-good tables)."""
+    return values.size == 0 or bool(
+        values.max() <= MAX_TABLE_VALUE and values.min() >= -MAX_TABLE_VALUE
+    )
+
+
 def check_tables(tables: CompactTables, setup: DescentSetup) -> None:
     """Refuse tables with NaN, inf or float32-overflowing entries, naming the descent inputs.
 
@@ -384,44 +402,48 @@ def check_tables(tables: CompactTables, setup: DescentSetup) -> None:
     NonFiniteTablesError
         A ``ValueError`` naming the table, its first bad node and the descent inputs.
     """
-    for table, values, what in (
-        ("distance", tables.distance, "impact distance"),
-        ("fall_time", tables.fall_time, "fall time"),
-        ("harm", tables.harm, "expected casualty area A_c·P_F"),
-    ):
-        # max/min propagate NaN: one pass each, no temporary, for the usual all-good tables
-        if values.size == 0 or (
-            values.max() <= MAX_TABLE_VALUE and values.min() >= -MAX_TABLE_VALUE
-        ):
+    for table, _ in _TABLE_QUANTITIES:
+        values = getattr(tables, table)
+        if all_finite(values):
             continue
         row = int(np.argmax((~(np.abs(values) <= MAX_TABLE_VALUE)).any(axis=1)))
         speed = float(tables.speed_nodes[tables.node_speed[row]])
         altitude = float(tables.altitude_nodes[tables.node_altitude[row]])
-        aircraft = setup.aircraft
-        cd, vy = aircraft.drag_coefficient, setup.vertical_speed
-        inputs = {
-            "mass_kg": f"{aircraft.mass_kg:g}",
-            "frontal_area_m2": f"{aircraft.frontal_area_m2:g}",
-            "drag_coefficient": f"N({cd.mean:g}, {cd.std:g}²)",
-            "horizontal_speed_std_mps": f"{setup.horizontal_speed_std_mps:g}",
-            "vertical_speed": f"N({vy.mean:g}, {vy.std:g}²)",
-            "gravity_mps2": f"{setup.gravity_mps2:g}",
-            "air_density_kgm3": f"{setup.air_density_kgm3:g}",
-            "model": setup.model,
-        }
-        listed = ", ".join(f"{name} {value}" for name, value in inputs.items())
-        cause = (
-            "the harm model (critical area, fatality probability) or these descent inputs"
-            if table == "harm"
-            else "these descent inputs"
-        )
-        raise NonFiniteTablesError(
-            f"the {what} is not a finite number (NaN, inf or above {MAX_TABLE_VALUE:g}) at speed "
-            f"{speed:g} m/s, altitude {altitude:g} m: {cause} are far outside the range the model "
-            f"covers ({listed})",
-            table,
-            quantity=what,
-            speed_mps=speed,
-            altitude_m=altitude,
-            inputs=inputs,
-        )
+        raise non_finite_tables_error(table, speed, altitude, setup)
+
+
+def non_finite_tables_error(
+    table: str, speed: float, altitude: float, setup: DescentSetup
+) -> NonFiniteTablesError:
+    """The error for ``table`` (``"distance"``, ``"fall_time"`` or ``"harm"``) not finite at the
+    node of route speed ``speed`` [m/s] and altitude ``altitude`` [m]: the descent inputs
+    listed (the harm model named too for ``"harm"``)."""
+    what = dict(_TABLE_QUANTITIES)[table]
+    aircraft = setup.aircraft
+    cd, vy = aircraft.drag_coefficient, setup.vertical_speed
+    inputs = {
+        "mass_kg": f"{aircraft.mass_kg:g}",
+        "frontal_area_m2": f"{aircraft.frontal_area_m2:g}",
+        "drag_coefficient": f"N({cd.mean:g}, {cd.std:g}²)",
+        "horizontal_speed_std_mps": f"{setup.horizontal_speed_std_mps:g}",
+        "vertical_speed": f"N({vy.mean:g}, {vy.std:g}²)",
+        "gravity_mps2": f"{setup.gravity_mps2:g}",
+        "air_density_kgm3": f"{setup.air_density_kgm3:g}",
+        "model": setup.model,
+    }
+    listed = ", ".join(f"{name} {value}" for name, value in inputs.items())
+    cause = (
+        "the harm model (critical area, fatality probability) or these descent inputs"
+        if table == "harm"
+        else "these descent inputs"
+    )
+    return NonFiniteTablesError(
+        f"the {what} is not a finite number (NaN, inf or above {MAX_TABLE_VALUE:g}) at speed "
+        f"{speed:g} m/s, altitude {altitude:g} m: {cause} are far outside the range the model "
+        f"covers ({listed})",
+        table,
+        quantity=what,
+        speed_mps=speed,
+        altitude_m=altitude,
+        inputs=inputs,
+    )

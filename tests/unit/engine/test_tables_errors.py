@@ -10,7 +10,10 @@ import pytest
 from helpers import write_utm_raster
 
 
-def _library_run(tmp_path: Path, *, aircraft: dict | None = None, harm=None):
+def _library_run(tmp_path: Path, *, aircraft: dict | None = None, harm=None, ground=None):
+    """A 100 m route over a uniform raster; ``ground`` ``"shelter"`` adds a constant shelter
+    raster, ``"terrain"`` a flat DEM (the ground step, whose tables are its own)."""
+    import contextlib
     import dataclasses
 
     import numpy as np
@@ -18,6 +21,7 @@ def _library_run(tmp_path: Path, *, aircraft: dict | None = None, harm=None):
     from riskroute.aircraft import get_preset
     from riskroute.distributions import Normal
     from riskroute.engine import DescentSetup, RiskProblem, compute_route_risk
+    from riskroute.ground import ShelterRaster, TerrainRaster
     from riskroute.harm import DalamagkidisFatality, HarmModel, JarusCriticalArea
     from riskroute.population import PopulationRaster
     from riskroute.route import Waypoints, sample_route
@@ -36,7 +40,19 @@ def _library_run(tmp_path: Path, *, aircraft: dict | None = None, harm=None):
         dataclasses.replace(get_preset("talon"), **(aircraft or {})), 1.73, Normal(0.0, 2.0)
     )
     harm = harm or HarmModel(JarusCriticalArea(g=9.82), DalamagkidisFatality(1.0e5, 34.0, 0.5))
-    with PopulationRaster.open(raster, units="people_per_km2") as pop:
+    with contextlib.ExitStack() as stack:
+        pop = stack.enter_context(PopulationRaster.open(raster, units="people_per_km2"))
+        extra = {}
+        if ground == "shelter":
+            write_utm_raster(
+                tmp_path / "s.tif", np.full((60, 60), 0.5), cell_m=10.0, lon=-73.99, lat=40.70
+            )
+            extra["shelter"] = stack.enter_context(ShelterRaster.open(tmp_path / "s.tif"))
+        elif ground == "terrain":
+            write_utm_raster(
+                tmp_path / "t.tif", np.full((60, 60), 20.0), cell_m=10.0, lon=-73.99, lat=40.70
+            )
+            extra["terrain"] = stack.enter_context(TerrainRaster.open(tmp_path / "t.tif"))
         return compute_route_risk(
             RiskProblem(
                 samples=samples,
@@ -47,6 +63,7 @@ def _library_run(tmp_path: Path, *, aircraft: dict | None = None, harm=None):
                 event_rate_per_flight_hour=1e-3,
                 draws=500,
                 seed=1,
+                **extra,
             )
         )
 
@@ -88,3 +105,23 @@ def test_compute_risk_refuses_harm_tables_beyond_float32(tmp_path: Path, area: f
 def test_compute_risk_valid_input_still_runs(tmp_path: Path) -> None:
     result = _library_run(tmp_path)
     assert 0 < result.fatalities_per_flight_hour < 1e-3
+
+
+@pytest.mark.parametrize("ground", ["shelter", "terrain"])
+def test_the_ground_step_refuses_non_finite_tables_alike(tmp_path: Path, ground: str) -> None:
+    """With a shelter raster the run builds only the ground step's tables (not the compact ones),
+    with terrain both: either way the same error names the descent inputs, not a raster."""
+    from riskroute.engine import NonFiniteTablesError
+    from riskroute.harm import FixedCriticalArea, FixedFatality, HarmModel
+
+    with pytest.raises(NonFiniteTablesError) as info:
+        _library_run(tmp_path, aircraft={"mass_kg": 1e-300}, ground=ground)
+    assert info.value.table == "distance" and "mass_kg 1e-300" in str(info.value)
+    assert "raster" not in str(info.value)
+    assert info.value.speed_mps == 12.0 and info.value.altitude_m == 50.0
+    with pytest.raises(NonFiniteTablesError, match="expected casualty area") as info:
+        _library_run(
+            tmp_path, harm=HarmModel(FixedCriticalArea(1e39), FixedFatality(1.0)), ground=ground
+        )
+    assert info.value.table == "harm"
+    assert 0 < _library_run(tmp_path, ground=ground).fatalities_per_flight_hour < 1e-3
