@@ -284,15 +284,20 @@ class GroundStep:
             c = _drag_factors(setup, draws)
             for _ in range(6):  # the lowest terrain within reach of the highest fall
                 fall = float(np.max(elevation) - terrain_min)
-                result = ballistic_descent(
-                    fall,
-                    setup.aircraft.mass_kg,
-                    c,
-                    vx_top,
-                    draws.vertical_speed,
-                    g=setup.gravity_mps2,
-                    model=setup.model,
-                )
+                with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                    result = ballistic_descent(  # absurd inputs: refused just below
+                        fall,
+                        setup.aircraft.mass_kg,
+                        c,
+                        vx_top,
+                        draws.vertical_speed,
+                        g=setup.gravity_mps2,
+                        model=setup.model,
+                    )
+                for table, values in (("distance", result.distance), ("fall_time", result.time)):
+                    if not all_finite(values):  # before a NaN reach reaches the raster window
+                        speed = float(plan.speed_nodes[top_speed])
+                        raise non_finite_tables_error(table, speed, fall, setup)
                 reach = float(np.max(result.distance + wind_speed * result.time))
                 reach = reach * max(float(np.max(wind_factor)), 1.0) + 1.0
                 box = _pixel_box(dem_origin, dem_jac, np.full(agl.size, reach))

@@ -139,14 +139,9 @@ def _ballistic_route_risk(
     samples = problem.samples
     plan = plan_nodes(samples.speed_mps, samples.altitude_m, samples.dt_s)
     with_ground = problem.terrain is not None or problem.shelter is not None
-    # a ground step reads its own tables (GroundStep.prepare, checked finite there); the compact
-    # tables are then only the first check of the descent inputs, which the terrain's reach is
-    # computed from before the ground tables exist: without terrain they are not built
-    tables = (
-        _build_tables(problem, draws, plan, threads)
-        if problem.terrain is not None or not with_ground
-        else None
-    )
+    # a ground step reads its own tables, checked finite in GroundStep.prepare (the terrain's
+    # reach first, then every table): the compact tables are not built then
+    tables = None if with_ground else _build_tables(problem, draws, plan, threads)
     stopwatch.lap("tables")
     frames = _sample_frames(problem)
     stopwatch.lap("frames")
