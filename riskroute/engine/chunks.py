@@ -271,8 +271,52 @@ def _run_chunks(
     one grid); default: every sample on ``problem.population``. Samples outside the ranges
     keep zeros. ``tables`` may be None with a ``ground`` step (its rows replace them).
     """
+    n_samples = problem.samples.lon.size
+    if ranges is None:
+        ranges = [(0, n_samples, problem.population)]
+    return _run_passes(
+        problem,
+        draws,
+        plan,
+        tables,
+        frames,
+        footprint,
+        threads,
+        stopwatch,
+        progress,
+        ground,
+        [(first, stop, [raster]) for first, stop, raster in ranges],
+        impact_density,
+        compiled,
+    )[0]
+
+
+def _run_passes(
+    problem: RiskProblem,
+    draws: Draws,
+    plan: NodePlan,
+    tables: CompactTables | None,
+    frames: _SampleFrames,
+    footprint: _Footprint,
+    threads: int,
+    stopwatch: _Stopwatch,
+    progress: Callable[[int, int], None] | None,
+    ground: GroundStep | None,
+    ranges: list[tuple[int, int, list[PopulationRaster]]],
+    impact_density: bool | None = None,
+    compiled: bool | None = None,
+) -> list[_ChunkSums]:
+    """:func:`_run_chunks` for P passes at once: pass p reads, in each range, the range's p-th
+    raster (every range lists P rasters, all on one grid). Each chunk's impacts (its table or
+    ground rows) are made once and read by every pass while they are at hand, so the ground
+    rows of the week sweep are not computed again for each raster when they do not fit in the
+    row cache; each pass sums its chunks in the order a pass of its own would (the same bits).
+    """
     if tables is None and ground is None:
         raise ValueError("the route loop needs the compact tables or a ground step")
+    n_passes = len(ranges[0][2]) if ranges else 1
+    if any(len(rasters) != n_passes for _, _, rasters in ranges):
+        raise ValueError("every range needs one raster per pass")
     if compiled is None:
         compiled = use_compiled_kernel(problem.samples.lon.size, draws.n)
     route_chunk: Callable[..., tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
@@ -283,38 +327,33 @@ def _run_chunks(
     samples = problem.samples
     pop = problem.population
     n_samples = samples.lon.size
-    if ranges is None:
-        ranges = [(0, n_samples, pop)]
     if impact_density is None:
         impact_density = problem.impact_density
     flight_time = float(np.sum(samples.dt_s))
     n_blocks = max(1, min(threads, 64))
-    f_mean = np.zeros(n_samples)
-    outside = np.zeros(n_samples, dtype=np.int64)
-    nodata = np.zeros(n_samples, dtype=np.int64)
-    draw_totals = np.zeros(draws.n)
-    impact_tiles = _ImpactTiles(pop) if impact_density else None
+    f_mean = [np.zeros(n_samples) for _ in range(n_passes)]
+    outside = [np.zeros(n_samples, dtype=np.int64) for _ in range(n_passes)]
+    nodata = [np.zeros(n_samples, dtype=np.int64) for _ in range(n_passes)]
+    draw_totals = [np.zeros(draws.n) for _ in range(n_passes)]
+    impact_tiles = [_ImpactTiles(pop) if impact_density else None for _ in range(n_passes)]
     impact_scale = samples.dt_s / max(flight_time, 1e-300) / draws.n
     origin_px = frames.origin_px
     chunk = CHUNK_SAMPLES if ground is None else ground.chunk_size(draws.n)
-    ground_sums = _GroundSums.empty(n_samples)
+    ground_sums = [_GroundSums.empty(n_samples) for _ in range(n_passes)]
 
     done = 0
     starts = [
-        (start, min(stop, start + chunk), raster)
-        for first, stop, raster in ranges
+        (start, min(stop, start + chunk), rasters)
+        for first, stop, rasters in ranges
         for start in range(first, stop, chunk)
     ]
-    for start, stop, raster in starts:
+    for start, stop, rasters in starts:
         windows = _chunk_windows(
             footprint.box_min, footprint.box_max, pop.width, pop.height, start, stop
         )
         for lo, hi, window in windows:
-            density = np.ascontiguousarray(raster.read_density(window), dtype=np.float64)
-            stopwatch.lap("windows_read")
             col = np.ascontiguousarray(origin_px[lo:hi, 0] - window.col_off)
             row = np.ascontiguousarray(origin_px[lo:hi, 1] - window.row_off)
-            grid = np.zeros((n_blocks, density.size if impact_tiles is not None else 0))
             if ground is None:
                 assert tables is not None  # checked above
                 node_rows = plan.node_rows[lo:hi]
@@ -324,48 +363,64 @@ def _run_chunks(
                 distance, fall_time, harm, fall, t_lost, s_lost = ground.rows(
                     lo, hi, frames.course_east, frames.course_north, frames.wind_factor, draws
                 )
-                ground_sums.add(lo, hi, fall, harm, t_lost, s_lost)
+                for sums_ in ground_sums:
+                    sums_.add(lo, hi, fall, harm, t_lost, s_lost)
                 node_rows = np.repeat(np.arange(hi - lo, dtype=np.int64)[:, None], 4, axis=1)
                 node_weights = np.zeros((hi - lo, 4))
                 node_weights[:, 0] = 1.0
                 stopwatch.lap("ground")
-            f, out, nod, sums = route_chunk(
-                density.reshape(-1),
-                density.shape[1],
-                density.shape[0],
-                col,
-                row,
-                frames.jacobian[lo:hi],
-                frames.course_east[lo:hi],
-                frames.course_north[lo:hi],
-                node_rows,
-                node_weights,
-                frames.wind_factor[lo:hi],
-                frames.sample_weight[lo:hi],
-                distance,
-                fall_time,
-                harm,
-                draws.wind_east,
-                draws.wind_north,
-                n_blocks,
-                grid,
-                impact_scale[lo:hi],
-            )
-            f_mean[lo:hi] = f
-            outside[lo:hi] = out
-            nodata[lo:hi] = nod
-            draw_totals += sums.sum(axis=0)
-            if impact_tiles is not None:
-                impact_tiles.add(window, grid.sum(axis=0).reshape(density.shape))
-            del grid
-            stopwatch.lap("kernel")
+            for p, raster in enumerate(rasters):
+                density = np.ascontiguousarray(raster.read_density(window), dtype=np.float64)
+                stopwatch.lap("windows_read")
+                tiles = impact_tiles[p]
+                grid = np.zeros((n_blocks, density.size if tiles is not None else 0))
+                f, out, nod, sums = route_chunk(
+                    density.reshape(-1),
+                    density.shape[1],
+                    density.shape[0],
+                    col,
+                    row,
+                    frames.jacobian[lo:hi],
+                    frames.course_east[lo:hi],
+                    frames.course_north[lo:hi],
+                    node_rows,
+                    node_weights,
+                    frames.wind_factor[lo:hi],
+                    frames.sample_weight[lo:hi],
+                    distance,
+                    fall_time,
+                    harm,
+                    draws.wind_east,
+                    draws.wind_north,
+                    n_blocks,
+                    grid,
+                    impact_scale[lo:hi],
+                )
+                f_mean[p][lo:hi] = f
+                outside[p][lo:hi] = out
+                nodata[p][lo:hi] = nod
+                draw_totals[p] += sums.sum(axis=0)
+                if tiles is not None:
+                    tiles.add(window, grid.sum(axis=0).reshape(density.shape))
+                del grid
+                stopwatch.lap("kernel")
             done += hi - lo
             if progress is not None:
                 progress(min(done, n_samples), n_samples)
-    impact = impact_tiles.result() if impact_tiles is not None else None
-    return _ChunkSums(
-        f_mean, outside, nodata, draw_totals, impact, ground_sums if ground is not None else None
-    )
+    results = []
+    for p in range(n_passes):
+        tiles = impact_tiles[p]
+        results.append(
+            _ChunkSums(
+                f_mean[p],
+                outside[p],
+                nodata[p],
+                draw_totals[p],
+                tiles.result() if tiles is not None else None,
+                ground_sums[p] if ground is not None else None,
+            )
+        )
+    return results
 
 
 def _check_lost_impacts(

@@ -9,7 +9,7 @@ import numpy as np
 from riskroute.engine.chunks import (
     _check_lost_impacts,
     _Footprint,
-    _run_chunks,
+    _run_passes,
     _SampleFrames,
     _Stopwatch,
 )
@@ -64,21 +64,23 @@ def _sweep_hours(
     stops = np.append(starts[1:], n)
     totals: dict[tuple[int, int], np.ndarray] = {}
     for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
-        for r in np.unique(index[:, a]).tolist():
-            sums = _run_chunks(
-                problem,
-                draws,
-                plan,
-                tables,
-                frames,
-                footprint,
-                threads,
-                stopwatch,
-                None,
-                ground,
-                [(a, b, times.rasters[r])],
-                impact_density=False,
-            )
+        used = np.unique(index[:, a]).tolist()
+        # one pass per raster, the run's impacts made once for all of them (_run_passes)
+        passes = _run_passes(
+            problem,
+            draws,
+            plan,
+            tables,
+            frames,
+            footprint,
+            threads,
+            stopwatch,
+            None,
+            ground,
+            [(a, b, [times.rasters[r] for r in used])],
+            impact_density=False,
+        )
+        for r, sums in zip(used, passes, strict=True):
             _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, footprint.radius)
             totals[(a, r)] = sums.draw_totals
     per_hour = np.zeros((168, draws.n))
