@@ -181,6 +181,8 @@ def _ballistic_route_risk(
                 ground,
                 times,
                 sample_time,
+                impact_density=bool(problem.impact_density),
+                progress=progress,
             )
             chosen: float = float(sweep.worst_hour)
         else:
@@ -189,20 +191,23 @@ def _ballistic_route_risk(
         index = times.raster_index(float(chosen), sample_time)
         ranges = [(a, b, times.rasters[index[a]]) for a, b in _constant_runs(index)]
         frames = dataclasses.replace(frames, density_under=_density_under(problem, times, index))
-    sums = _run_chunks(
-        problem,
-        draws,
-        plan,
-        tables,
-        frames,
-        footprint,
-        threads,
-        stopwatch,
-        progress,
-        ground,
-        ranges,
-        compiled=compiled,
-    )
+    if sweep is not None and len(ranges or ()) == 1 and int(index[0]) in sweep.whole_route:
+        sums = sweep.whole_route[int(index[0])]  # the sweep's pass on the chosen hour's raster
+    else:
+        sums = _run_chunks(
+            problem,
+            draws,
+            plan,
+            tables,
+            frames,
+            footprint,
+            threads,
+            stopwatch,
+            progress,
+            ground,
+            ranges,
+            compiled=compiled,
+        )
     if ground is not None and sums.ground is not None:
         if problem.terrain is not None:
             check_ground_losses(

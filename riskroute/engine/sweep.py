@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from riskroute.engine.chunks import (
     _check_lost_impacts,
+    _ChunkSums,
     _Footprint,
     _run_passes,
     _SampleFrames,
@@ -32,6 +34,9 @@ class _Sweep:
 
     rows: list[dict]
     worst_hour: int
+    #: with one run of samples (no raster changes along the route for any hour): the whole
+    #: route's pass on each raster, by raster index, which is the chosen hour's pass too
+    whole_route: dict[int, _ChunkSums] = field(default_factory=dict)
 
 
 def _sweep_hours(
@@ -46,6 +51,8 @@ def _sweep_hours(
     ground: GroundStep | None,
     times: PopulationTimes,
     sample_time: np.ndarray,
+    impact_density: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> _Sweep:
     """Per-draw totals for a departure at every hour of the week, with common random numbers.
 
@@ -53,6 +60,11 @@ def _sweep_hours(
     samples is computed once per raster that some hour gives it (same draws, same impact
     points: only the density differs), and each hour's per-draw totals are the sum over the
     runs of its rasters' totals (docs/model.md §12.5).
+
+    With one run of samples (a flight no departure hour cuts: every flight under an hour) each
+    raster's pass covers the whole route and is kept, with its impact density when
+    ``impact_density`` and ``progress`` called over it, so that the chosen hour's pass is one
+    of them (:attr:`_Sweep.whole_route`) and is not run again.
     """
     hours = np.arange(168)
     index = np.stack([times.raster_index(float(h), sample_time) for h in hours])  # (168, n)
@@ -63,6 +75,8 @@ def _sweep_hours(
     starts = np.flatnonzero(change)
     stops = np.append(starts[1:], n)
     totals: dict[tuple[int, int], np.ndarray] = {}
+    whole = starts.size == 1
+    whole_route: dict[int, _ChunkSums] = {}
     for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
         used = np.unique(index[:, a]).tolist()
         # one pass per raster, the run's impacts made once for all of them (_run_passes)
@@ -75,18 +89,20 @@ def _sweep_hours(
             footprint,
             threads,
             stopwatch,
-            None,
+            progress if whole else None,
             ground,
             [(a, b, [times.rasters[r] for r in used])],
-            impact_density=False,
+            impact_density=impact_density and whole,
         )
         for r, sums in zip(used, passes, strict=True):
             _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, footprint.radius)
             totals[(a, r)] = sums.draw_totals
+            if whole:
+                whole_route[r] = sums
     per_hour = np.zeros((168, draws.n))
     for h in hours:
         for a in starts.tolist():
             per_hour[h] += totals[(a, int(index[h, a]))]
     rows = hour_sweep_rows(per_hour, float(np.sum(problem.samples.dt_s)), index[:, 0], times)
     worst = int(np.argmax([row["fatalities_per_flight_hour"] for row in rows]))
-    return _Sweep(rows, worst)
+    return _Sweep(rows, worst, whole_route)

@@ -1,5 +1,6 @@
 """The week sweep makes each chunk's ground rows once for all the rasters of a run of samples
-(engine.chunks._run_passes), with the results of one pass per raster, bit for bit."""
+(engine.chunks._run_passes), with the results of one pass per raster, bit for bit; a flight that
+no departure hour cuts takes the chosen hour's pass from the sweep instead of running it again."""
 
 from __future__ import annotations
 
@@ -30,13 +31,13 @@ def _run(monkeypatch, cache_bytes: int):
     return result, calls
 
 
-def test_without_a_row_cache_each_chunk_is_made_once_per_run_not_per_raster(monkeypatch):
+def test_without_a_row_cache_each_chunk_is_made_once_not_once_per_pass(monkeypatch):
     result, calls = _run(monkeypatch, 0)
     sweep = result.extras["by_departure_hour"]
     assert len(sweep) == 168
     # one chunk (845 samples × 500 draws), one run of samples: the sweep's three rasters share
-    # its rows, the chosen hour's pass makes them again (nothing is cached): 2, not 3 + 1
-    assert calls == [(0, 845), (0, 845)]
+    # its rows, and the chosen hour's pass is the sweep's on its raster: 1, not 3 + 1
+    assert calls == [(0, 845)]
     cached, cached_calls = _run(monkeypatch, 512 * 2**20)
     assert cached_calls == [(0, 845)]
     assert np.array_equal(result.fatalities_per_event, cached.fatalities_per_event)
@@ -71,3 +72,25 @@ def test_passes_equal_one_pass_per_raster(monkeypatch):
     monkeypatch.setattr(sweep, "_run_passes", check)
     _run(monkeypatch, 512 * 2**20)
     assert seen == [3]  # Jacksboro's one run of samples over its three population rasters
+
+
+def test_the_chosen_hours_pass_is_the_sweeps_and_equals_running_it_again(monkeypatch):
+    """The result taken from the sweep equals a final pass run on the chosen hour's raster."""
+    import riskroute.engine.route_risk as route_risk
+    import riskroute.engine.sweep as sweep
+
+    taken, _ = _run(monkeypatch, 512 * 2**20)
+    hours = sweep._sweep_hours
+
+    def without_whole_route(*args, **kwargs):
+        found = hours(*args, **kwargs)
+        return sweep._Sweep(found.rows, found.worst_hour)  # nothing to take: the pass runs
+
+    monkeypatch.setattr(route_risk, "_sweep_hours", without_whole_route)
+    again, calls = _run(monkeypatch, 0)
+    assert calls == [(0, 845), (0, 845)]  # the sweep's, then the chosen hour's pass
+    assert np.array_equal(taken.fatalities_per_event, again.fatalities_per_event)
+    assert np.array_equal(taken.draw_totals, again.draw_totals)
+    assert taken.lost_impact_fraction == again.lost_impact_fraction
+    assert np.array_equal(taken.impact_density.probability, again.impact_density.probability)
+    assert taken.extras["mean_harm_area_m2"] == again.extras["mean_harm_area_m2"]
