@@ -134,6 +134,22 @@ class _GroundSums:
         self.harm_count += int(harm.size)
 
 
+@dataclass(frozen=True)
+class _RouteLoop:
+    """What every pass of the route loop over one problem reads: the problem, its draws and node
+    plan, the compact tables (None with a ground step, whose rows replace them), the samples'
+    frames and footprint, the thread count and the stopwatch its stages are timed on."""
+
+    problem: RiskProblem
+    draws: Draws
+    plan: NodePlan
+    tables: CompactTables | None
+    frames: _SampleFrames
+    footprint: _Footprint
+    threads: int
+    stopwatch: _Stopwatch
+
+
 def _usable_cpus() -> int:
     """numba's default thread count without importing numba: ``NUMBA_NUM_THREADS`` or the CPUs
     this process may run on."""
@@ -250,15 +266,8 @@ def _chunk_windows(
 
 
 def _run_chunks(
-    problem: RiskProblem,
-    draws: Draws,
-    plan: NodePlan,
-    tables: CompactTables | None,
-    frames: _SampleFrames,
-    footprint: _Footprint,
-    threads: int,
-    stopwatch: _Stopwatch,
-    progress: Callable[[int, int], None] | None,
+    loop: _RouteLoop,
+    progress: Callable[[int, int], None] | None = None,
     ground: GroundStep | None = None,
     ranges: list[tuple[int, int, PopulationRaster]] | None = None,
     impact_density: bool | None = None,
@@ -269,37 +278,16 @@ def _run_chunks(
 
     ``ranges``: runs of samples ``[start, stop)`` and the population raster each reads (all on
     one grid); default: every sample on ``problem.population``. Samples outside the ranges
-    keep zeros. ``tables`` may be None with a ``ground`` step (its rows replace them).
+    keep zeros. ``loop.tables`` may be None with a ``ground`` step (its rows replace them).
     """
-    n_samples = problem.samples.lon.size
     if ranges is None:
-        ranges = [(0, n_samples, problem.population)]
-    return _run_passes(
-        problem,
-        draws,
-        plan,
-        tables,
-        frames,
-        footprint,
-        threads,
-        stopwatch,
-        progress,
-        ground,
-        [(first, stop, [raster]) for first, stop, raster in ranges],
-        impact_density,
-        compiled,
-    )[0]
+        ranges = [(0, loop.problem.samples.lon.size, loop.problem.population)]
+    passes = [(first, stop, [raster]) for first, stop, raster in ranges]
+    return _run_passes(loop, progress, ground, passes, impact_density, compiled)[0]
 
 
 def _run_passes(
-    problem: RiskProblem,
-    draws: Draws,
-    plan: NodePlan,
-    tables: CompactTables | None,
-    frames: _SampleFrames,
-    footprint: _Footprint,
-    threads: int,
-    stopwatch: _Stopwatch,
+    loop: _RouteLoop,
     progress: Callable[[int, int], None] | None,
     ground: GroundStep | None,
     ranges: list[tuple[int, int, list[PopulationRaster]]],
@@ -312,6 +300,8 @@ def _run_passes(
     rows of the week sweep are not computed again for each raster when they do not fit in the
     row cache; each pass sums its chunks in the order a pass of its own would (the same bits).
     """
+    problem, draws, plan, tables = loop.problem, loop.draws, loop.plan, loop.tables
+    frames, footprint, stopwatch = loop.frames, loop.footprint, loop.stopwatch
     if tables is None and ground is None:
         raise ValueError("the route loop needs the compact tables or a ground step")
     n_passes = len(ranges[0][2]) if ranges else 1
@@ -330,7 +320,7 @@ def _run_passes(
     if impact_density is None:
         impact_density = problem.impact_density
     flight_time = float(np.sum(samples.dt_s))
-    n_blocks = max(1, min(threads, 64))
+    n_blocks = max(1, min(loop.threads, 64))
     f_mean = [np.zeros(n_samples) for _ in range(n_passes)]
     outside = [np.zeros(n_samples, dtype=np.int64) for _ in range(n_passes)]
     nodata = [np.zeros(n_samples, dtype=np.int64) for _ in range(n_passes)]

@@ -14,6 +14,7 @@ from riskroute.engine.chunks import (
     _build_tables,
     _Footprint,
     _footprint,
+    _RouteLoop,
     _run_chunks,
     _sample_frames,
     _Stopwatch,
@@ -93,9 +94,8 @@ def _refined_rate(
     tables = _build_tables(fine_problem, draws, plan, threads)
     frames = _sample_frames(fine_problem)
     footprint = _footprint(tables, plan, draws, frames)
-    sums = _run_chunks(
-        fine_problem, draws, plan, tables, frames, footprint, threads, _Stopwatch(), None
-    )
+    loop = _RouteLoop(fine_problem, draws, plan, tables, frames, footprint, threads, _Stopwatch())
+    sums = _run_chunks(loop)
     hours = float(np.sum(fine.dt_s)) / 3600.0
     return sums.draw_totals / hours if hours > 0 else np.zeros(draws.n)
 

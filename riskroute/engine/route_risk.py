@@ -52,6 +52,7 @@ from riskroute.engine.chunks import (
     _engine_threads,
     _Footprint,
     _footprint,
+    _RouteLoop,
     _run_chunks,
     _sample_frames,
     _SampleFrames,
@@ -162,6 +163,7 @@ def _ballistic_route_risk(
     footprint = _footprint(tables, plan, draws, frames, ground)
     limit, warnings = _check_spacing(problem, footprint)
     stopwatch.lap("footprint")
+    loop = _RouteLoop(problem, draws, plan, tables, frames, footprint, threads, stopwatch)
     times = problem.population_times
     ranges = None
     sweep = None
@@ -170,14 +172,7 @@ def _ballistic_route_risk(
         check_same_grid(times.rasters)
         if times.departure_hour_of_week is None and len(set(times.slot_raster.tolist())) > 1:
             sweep = _sweep_hours(
-                problem,
-                draws,
-                plan,
-                tables,
-                frames,
-                footprint,
-                threads,
-                stopwatch,
+                loop,
                 ground,
                 times,
                 sample_time,
@@ -194,20 +189,7 @@ def _ballistic_route_risk(
     if sweep is not None and len(ranges or ()) == 1 and int(index[0]) in sweep.whole_route:
         sums = sweep.whole_route[int(index[0])]  # the sweep's pass on the chosen hour's raster
     else:
-        sums = _run_chunks(
-            problem,
-            draws,
-            plan,
-            tables,
-            frames,
-            footprint,
-            threads,
-            stopwatch,
-            progress,
-            ground,
-            ranges,
-            compiled=compiled,
-        )
+        sums = _run_chunks(loop, progress, ground, ranges, compiled=compiled)
     if ground is not None and sums.ground is not None:
         if problem.terrain is not None:
             check_ground_losses(

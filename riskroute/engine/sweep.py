@@ -10,18 +10,10 @@ import numpy as np
 from riskroute.engine.chunks import (
     _check_lost_impacts,
     _ChunkSums,
-    _Footprint,
+    _RouteLoop,
     _run_passes,
-    _SampleFrames,
-    _Stopwatch,
 )
-from riskroute.engine.draws import Draws
 from riskroute.engine.ground import GroundStep
-from riskroute.engine.problem import RiskProblem
-from riskroute.engine.tables import (
-    CompactTables,
-    NodePlan,
-)
 from riskroute.population.times import (
     PopulationTimes,
     hour_sweep_rows,
@@ -40,14 +32,7 @@ class _Sweep:
 
 
 def _sweep_hours(
-    problem: RiskProblem,
-    draws: Draws,
-    plan: NodePlan,
-    tables: CompactTables | None,
-    frames: _SampleFrames,
-    footprint: _Footprint,
-    threads: int,
-    stopwatch: _Stopwatch,
+    loop: _RouteLoop,
     ground: GroundStep | None,
     times: PopulationTimes,
     sample_time: np.ndarray,
@@ -66,6 +51,7 @@ def _sweep_hours(
     ``impact_density`` and ``progress`` called over it, so that the chosen hour's pass is one
     of them (:attr:`_Sweep.whole_route`) and is not run again.
     """
+    problem, draws = loop.problem, loop.draws
     hours = np.arange(168)
     index = np.stack([times.raster_index(float(h), sample_time) for h in hours])  # (168, n)
     n = index.shape[1]
@@ -81,21 +67,14 @@ def _sweep_hours(
         used = np.unique(index[:, a]).tolist()
         # one pass per raster, the run's impacts made once for all of them (_run_passes)
         passes = _run_passes(
-            problem,
-            draws,
-            plan,
-            tables,
-            frames,
-            footprint,
-            threads,
-            stopwatch,
+            loop,
             progress if whole else None,
             ground,
             [(a, b, [times.rasters[r] for r in used])],
             impact_density=impact_density and whole,
         )
         for r, sums in zip(used, passes, strict=True):
-            _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, footprint.radius)
+            _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, loop.footprint.radius)
             totals[(a, r)] = sums.draw_totals
             if whole:
                 whole_route[r] = sums

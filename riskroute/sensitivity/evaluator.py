@@ -396,18 +396,10 @@ class Evaluator:
                 engine._check_spacing(problem, footprint)
             except ParameterError as exc:  # as the run says it
                 raise coarse_spacing_error(config, exc) from None
-            sums = engine._run_chunks(
-                problem,
-                draws,
-                plan,
-                tables,
-                frames,
-                footprint,
-                threads,
-                engine._Stopwatch(),
-                None,
-                compiled=compiled,
+            loop = engine._RouteLoop(
+                problem, draws, plan, tables, frames, footprint, threads, engine._Stopwatch()
             )
+            sums = engine._run_chunks(loop, compiled=compiled)
             engine._check_lost_impacts(
                 problem, sums.outside, sums.nodata, draws.n, footprint.radius
             )

@@ -55,15 +55,11 @@ def test_passes_equal_one_pass_per_raster(monkeypatch):
     seen = []
     passes = sweep._run_passes
 
-    def check(*args, **kwargs):
-        out = passes(*args, **kwargs)
-        (problem, draws, plan, tables, frames, footprint, threads, watch, _, ground, ranges) = args
+    def check(loop, progress, ground, ranges, **kwargs):
+        out = passes(loop, progress, ground, ranges, **kwargs)
         [(a, b, rasters)] = ranges
         for raster, sums in zip(rasters, out, strict=True):
-            alone = _run_chunks(
-                problem, draws, plan, tables, frames, footprint, threads, watch, None, ground,
-                [(a, b, raster)], impact_density=False,
-            )  # fmt: skip
+            alone = _run_chunks(loop, None, ground, [(a, b, raster)], impact_density=False)
             for name in ("f_mean", "outside", "nodata", "draw_totals"):
                 assert np.array_equal(getattr(sums, name), getattr(alone, name)), name
         seen.append(len(rasters))
