@@ -145,30 +145,12 @@ def ground_rows(
         ce = course_east[i]
         cn = course_north[i]
         fw = wind_factor[i]
-        lost_here = 0
         s_lost_here = 0
-        nodes = np.full(n_draws if with_terrain else 0, -1, dtype=np.int64)
-        if with_terrain:
-            geo = np.empty(8)
-            geo[0] = dem_col[i]
-            geo[1] = dem_row[i]
-            geo[2] = dem_jac[i, 0, 0]
-            geo[3] = dem_jac[i, 0, 1]
-            geo[4] = dem_jac[i, 1, 0]
-            geo[5] = dem_jac[i, 1, 1]
-            geo[6] = dem_width
-            geo[7] = dem_height
-            lost_here = terrain_falls(
-                heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
-                elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
-                tol, out_fall[i], nodes,
-            )  # fmt: skip
-        else:
-            out_fall[i, 0] = agl[i]
-        l_flat, w_flat = _locate(heights, agl[i])
         if not with_terrain:
-            # flat ground: every draw falls the same height, so d and t are one pass each over
-            # the draws (contiguous, vectorised); the shelter look-up reads them back
+            # flat ground: every draw falls the sample's height above ground, so d and t are one
+            # pass each over the draws (contiguous, vectorised); the shelter look-up reads them
+            out_fall[i, 0] = agl[i]
+            l_flat, w_flat = _locate(heights, agl[i])
             for j in range(n_draws):
                 out_d[i, j] = _blend(distance, a0, a1, w, l_flat, w_flat, j)
             for j in range(n_draws):
@@ -185,19 +167,30 @@ def ground_rows(
                     )  # fmt: skip
             s_lost[i] = s_lost_here
             continue
+        nodes = np.full(n_draws, -1, dtype=np.int64)
+        geo = np.empty(8)
+        geo[0] = dem_col[i]
+        geo[1] = dem_row[i]
+        geo[2] = dem_jac[i, 0, 0]
+        geo[3] = dem_jac[i, 0, 1]
+        geo[4] = dem_jac[i, 1, 0]
+        geo[5] = dem_jac[i, 1, 1]
+        geo[6] = dem_width
+        geo[7] = dem_height
+        lost_here = terrain_falls(
+            heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
+            elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
+            tol, out_fall[i], nodes,
+        )  # fmt: skip
         for j in range(n_draws):
-            we = fw * wind_east[j]
-            wn = fw * wind_north[j]
-            lf = l_flat
-            wf = w_flat
-            if with_terrain:
-                lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
+            lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
             out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
             out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
             if with_shelter:
                 s_lost_here += _shelter_harm(
-                    out_d, out_t, out_h, i, j, we, wn, ce, cn, harm, shelter_nodes, a0, a1, w,
-                    lf, wf, shelter, sh_width, sh_height, sh_col[i], sh_row[i], sh_jac,
+                    out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,
+                    harm, shelter_nodes, a0, a1, w, lf, wf, shelter, sh_width, sh_height,
+                    sh_col[i], sh_row[i], sh_jac,
                 )  # fmt: skip
             else:
                 out_h[i, j] = _blend(harm[0], a0, a1, w, lf, wf, j)
