@@ -329,7 +329,7 @@ def _run_passes(
     impact_scale = samples.dt_s / max(flight_time, 1e-300) / draws.n
     origin_px = frames.origin_px
     chunk = CHUNK_SAMPLES if ground is None else ground.chunk_size(draws.n)
-    ground_sums = [_GroundSums.empty(n_samples) for _ in range(n_passes)]
+    ground_sums = _GroundSums.empty(n_samples)  # the passes share the rows, so these too
 
     done = 0
     starts = [
@@ -353,8 +353,7 @@ def _run_passes(
                 distance, fall_time, harm, fall, t_lost, s_lost = ground.rows(
                     lo, hi, frames.course_east, frames.course_north, frames.wind_factor, draws
                 )
-                for sums_ in ground_sums:
-                    sums_.add(lo, hi, fall, harm, t_lost, s_lost)
+                ground_sums.add(lo, hi, fall, harm, t_lost, s_lost)
                 node_rows = np.repeat(np.arange(hi - lo, dtype=np.int64)[:, None], 4, axis=1)
                 node_weights = np.zeros((hi - lo, 4))
                 node_weights[:, 0] = 1.0
@@ -407,7 +406,7 @@ def _run_passes(
                 nodata[p],
                 draw_totals[p],
                 tiles.result() if tiles is not None else None,
-                ground_sums[p] if ground is not None else None,
+                ground_sums if ground is not None else None,
             )
         )
     return results
@@ -449,9 +448,8 @@ def _combine(
     footprint: _Footprint,
     sums: _ChunkSums,
 ) -> RiskResult:
-    """Flight totals, their 95 % intervals (from the per-draw totals) and the result (without
-    ``tables``, a ground step's run, ``mean_harm_area_m2`` is the ground rows', set by the
-    caller)."""
+    """Flight totals, their 95 % intervals (from the per-draw totals) and the result; the mean
+    harm is the ground rows' with a ground step, else the tables' at the nodes the samples use."""
     samples = problem.samples
     n_samples = samples.lon.size
     flight_time = float(np.sum(samples.dt_s))
@@ -484,16 +482,17 @@ def _combine(
             "speed_nodes": int(plan.speed_nodes.size),
             "altitude_nodes": int(plan.altitude_nodes.size),
             "table_rows": int(plan.node_speed.size),
-            "mean_harm_area_m2": (
-                _mean_harm(tables, plan.node_rows, plan.node_weights)
-                if tables is not None
-                else float("nan")
-            ),
+            "mean_harm_area_m2": _mean_harm(tables, plan, sums.ground),
         },
     )
 
 
-def _mean_harm(tables: CompactTables, node_rows: np.ndarray, node_weights: np.ndarray) -> float:
-    """Mean A_c·P_F over the draws at the nodes the samples use [m²]."""
-    used = np.unique(node_rows[node_weights > 0.0])
+def _mean_harm(tables: CompactTables | None, plan: NodePlan, ground: _GroundSums | None) -> float:
+    """Mean A_c·P_F [m²]: over the ground rows of the pass with a ground step, else over the draws
+    at the table nodes the samples use."""
+    if ground is not None:
+        return ground.harm_sum / ground.harm_count if ground.harm_count else 0.0
+    if tables is None:
+        raise ValueError("the mean harm needs the compact tables or a ground step's sums")
+    used = np.unique(plan.node_rows[plan.node_weights > 0.0])
     return float(np.mean(tables.harm[used], dtype=np.float64))

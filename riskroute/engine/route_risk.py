@@ -176,7 +176,6 @@ def _ballistic_route_risk(
                 ground,
                 times,
                 sample_time,
-                impact_density=bool(problem.impact_density),
                 progress=progress,
             )
             chosen: float = float(sweep.worst_hour)
@@ -186,7 +185,7 @@ def _ballistic_route_risk(
         index = times.raster_index(float(chosen), sample_time)
         ranges = [(a, b, times.rasters[index[a]]) for a, b in _constant_runs(index)]
         frames = dataclasses.replace(frames, density_under=_density_under(problem, times, index))
-    if sweep is not None and len(ranges or ()) == 1 and int(index[0]) in sweep.whole_route:
+    if sweep is not None and sweep.whole_route:
         sums = sweep.whole_route[int(index[0])]  # the sweep's pass on the chosen hour's raster
     else:
         sums = _run_chunks(loop, progress, ground, ranges, compiled=compiled)
@@ -227,9 +226,6 @@ def _ballistic_route_risk(
         result.mean_fall_height_m = sums.ground.fall_mean
         result.extras["height_nodes"] = int(ground.tables.heights.size)
         result.extras["shelter_nodes"] = [float(v) for v in ground.tables.shelter_nodes]
-        result.extras["mean_harm_area_m2"] = (
-            sums.ground.harm_sum / sums.ground.harm_count if sums.ground.harm_count else 0.0
-        )
     result.sample_spacing_m = problem.sample_spacing_m
     result.largest_sample_spacing_m = limit
     result.warnings = warnings

@@ -36,7 +36,6 @@ def _sweep_hours(
     ground: GroundStep | None,
     times: PopulationTimes,
     sample_time: np.ndarray,
-    impact_density: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> _Sweep:
     """Per-draw totals for a departure at every hour of the week, with common random numbers.
@@ -47,9 +46,9 @@ def _sweep_hours(
     runs of its rasters' totals (docs/model.md §12.5).
 
     With one run of samples (a flight no departure hour cuts: every flight under an hour) each
-    raster's pass covers the whole route and is kept, with its impact density when
-    ``impact_density`` and ``progress`` called over it, so that the chosen hour's pass is one
-    of them (:attr:`_Sweep.whole_route`) and is not run again.
+    raster's pass covers the whole route and is kept, with the problem's impact density and
+    ``progress`` called over it, so that the chosen hour's pass is one of them
+    (:attr:`_Sweep.whole_route`) and is not run again.
     """
     problem, draws = loop.problem, loop.draws
     hours = np.arange(168)
@@ -71,7 +70,7 @@ def _sweep_hours(
             progress if whole else None,
             ground,
             [(a, b, [times.rasters[r] for r in used])],
-            impact_density=impact_density and whole,
+            impact_density=whole and bool(problem.impact_density),
         )
         for r, sums in zip(used, passes, strict=True):
             _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, loop.footprint.radius)
