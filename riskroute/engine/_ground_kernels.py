@@ -27,13 +27,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, terrain_falls
+from riskroute.engine._terrain_kernels import _blend, _locate, terrain_falls
 
 #: The first 16 hex digits of the SHA-256 of each compiled module whose kernels this file's call.
 #: numba renews a cached function only when its own file changes, and the cache holds the code
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
-NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b905ab77523a7d82"}
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "fc169e55e4f16a68"}
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -85,6 +85,13 @@ def _shelter_harm(
     return 0
 
 
+@njit(cache=True, nogil=True)
+def empty_rows(n, m):
+    """An uninitialised (n, m) float64 array from numba's allocator (numpy's asks the kernel
+    for huge pages for large arrays, whose first touch costs more here: docs/benchmarks.md)."""
+    return np.empty((n, m))
+
+
 @njit(cache=True, parallel=True, nogil=True)
 def ground_rows(
     heights,  # (L,) height-of-fall nodes [m], ascending
@@ -119,10 +126,17 @@ def ground_rows(
     sh_row,
     sh_jac,
     tol,  # bisection tolerance on H where the closed form does not apply [m]
+    out_d,  # (n, N) written: impact distance [m]
+    out_t,  # (n, N) written: fall time [s]
+    out_h,  # (n, N) written: A_c·P_F [m²]
+    out_fall,  # (n, N), or (n, 1) without terrain, written: height of fall [m]
 ):
-    """Return ``(dist, time, harm, fall_height, terrain_lost, shelter_lost)``, (n, N) and (n,);
-    ``fall_height`` is (n, 1) without terrain, where every draw falls the sample's height above
-    ground (a row per draw would only be that value N times: 8 bytes a draw written and read).
+    """Return ``(dist, time, harm, fall_height, terrain_lost, shelter_lost)``: the four output
+    arrays, filled, and (n,) counts. The caller passes the outputs, so that a run's chunks can
+    write into the same memory (a fresh 17 MB array is first touched page by page: ≈ 2 µs per
+    4 kB page here, docs/benchmarks.md). ``fall_height`` is (n, 1) without terrain, where every
+    draw falls the sample's height above ground (a row per draw would only be that value N
+    times: 8 bytes a draw written and read).
 
     ``terrain_lost[i]`` counts draws whose fall left the terrain window or met nodata (their
     fall height is the sample's height above ground); ``shelter_lost[i]`` the draws whose impact
@@ -132,10 +146,6 @@ def ground_rows(
     n_draws = wind_east.shape[0]
     with_terrain = dem.shape[0] > 0
     with_shelter = shelter.shape[0] > 0
-    out_d = np.empty((n, n_draws))
-    out_t = np.empty((n, n_draws))
-    out_h = np.empty((n, n_draws))
-    out_fall = np.empty((n, n_draws if with_terrain else 1))
     t_lost = np.zeros(n, dtype=np.int64)
     s_lost = np.zeros(n, dtype=np.int64)
     for i in prange(n):
@@ -168,6 +178,7 @@ def ground_rows(
             s_lost[i] = s_lost_here
             continue
         nodes = np.full(n_draws, -1, dtype=np.int64)
+        weights = np.empty(n_draws)
         geo = np.empty(8)
         geo[0] = dem_col[i]
         geo[1] = dem_row[i]
@@ -180,12 +191,11 @@ def ground_rows(
         lost_here = terrain_falls(
             heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
             elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
-            tol, out_fall[i], nodes,
+            tol, out_fall[i], nodes, weights, out_d[i], out_t[i],
         )  # fmt: skip
         for j in range(n_draws):
-            lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
-            out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
-            out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
+            lf = nodes[j]
+            wf = weights[j]
             if with_shelter:
                 s_lost_here += _shelter_harm(
                     out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,

@@ -51,6 +51,38 @@ def _interval_in(heights, value, lo, hi):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _interval_from(heights, value, lo, hi, from_lo):
+    """:func:`_interval_in`, its search galloping from ``lo`` (``from_lo``) or from ``hi``: the
+    same interval in fewer steps when ``value`` is near that end (strictly ascending nodes)."""
+    if value <= heights[lo]:
+        return lo
+    if value >= heights[hi]:
+        return hi - 1
+    if value != value:
+        return lo  # NaN: where _interval_in's search ends
+    step = 1
+    if from_lo:
+        a = lo
+        while a + step < hi and heights[a + step] <= value:
+            a += step
+            step *= 2
+        b = min(a + step, hi)
+    else:
+        b = hi
+        while b - step > lo and heights[b - step] > value:
+            b -= step
+            step *= 2
+        a = max(b - step, lo)
+    while b - a > 1:
+        mid = (a + b) // 2
+        if heights[mid] <= value:
+            a = mid
+        else:
+            b = mid
+    return a
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _locate(nodes, value):
     """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped): the interval
     of :func:`_interval_in` over all nodes, the weight clamped to [0, 1] (NaN stays NaN)."""
@@ -90,6 +122,8 @@ def _blend(table, k0, k1, wk, l0, wl, j):
     l1 = l0 if wl == 0.0 else l0 + 1
     a = np.float64(table[k0, l0, j])
     b = np.float64(table[k0, l1, j])
+    if wk == 0.0:
+        return (1.0 - wl) * a + wl * b
     c = np.float64(table[k1, l0, j])
     d = np.float64(table[k1, l1, j])
     return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
@@ -99,6 +133,8 @@ def _blend(table, k0, k1, wk, l0, wl, j):
 def _at_node(table, k0, k1, wk, node, j):
     """Table value of draw j at height node l, blended over speed rows k0, k1 (the bits of
     :func:`_blend` at weight 0)."""
+    if wk == 0.0:
+        return np.float64(table[k0, node, j])
     return (1.0 - wk) * np.float64(table[k0, node, j]) + wk * np.float64(table[k1, node, j])
 
 
@@ -340,7 +376,7 @@ def _node_search(
             estimate = heights[lo] - g_lo / slope
         else:
             estimate = heights[hi] - g_hi / slope
-        node = _interval_in(heights, estimate, lo, hi)
+        node = _interval_from(heights, estimate, lo, hi, below)
         c = node + 1 if below else node
         if it >= 4:
             c = (lo + hi) // 2  # regula falsi slow: bisect the nodes
@@ -515,10 +551,12 @@ def solve_fall(
 @njit(cache=True, nogil=True)
 def terrain_falls(
     heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north, z, agl, dem, geo,
-    t_max, slope_bound, skip_top, node_step, tol, falls, nodes,
+    t_max, slope_bound, skip_top, node_step, tol, falls, nodes, weights, out_d, out_t,
 ):  # fmt: skip
     """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where the fall is
-    lost) and its node interval into ``nodes`` (−1 where lost); returns the count lost.
+    lost), its located height node and weight into ``nodes`` and ``weights``, and the impact
+    distance and fall time there into ``out_d`` and ``out_t`` (read right after the solve, while
+    the table entries are at hand); returns the count lost.
 
     ``z`` the aircraft's elevation, ``t_max`` the highest terrain in the sample's footprint box,
     ``slope_bound`` the bound on the terrain's slope there [m/m] (inf: none), ``skip_top`` the
@@ -552,11 +590,13 @@ def terrain_falls(
             fw * wind_north[j], z, h_start, l_start, w_start, dem, geo, cum, can_skip, skip_top,
             monotone, guess, slope, tol,
         )  # fmt: skip
-        if found:
-            falls[j] = fall
-            nodes[j] = guess
-        else:
+        if not found:
             lost += 1
-            falls[j] = agl
-            nodes[j] = -1
+            fall = agl
+        lf, wf = _locate_near(heights, fall, guess if found else -1)
+        falls[j] = fall
+        nodes[j] = lf
+        weights[j] = wf
+        out_d[j] = _blend(distance, a0, a1, w, lf, wf, j)
+        out_t[j] = _blend(fall_time, a0, a1, w, lf, wf, j)
     return lost

@@ -296,9 +296,10 @@ def _run_passes(
 ) -> list[_ChunkSums]:
     """:func:`_run_chunks` for P passes at once: pass p reads, in each range, the range's p-th
     raster (every range lists P rasters, all on one grid). Each chunk's impacts (its table or
-    ground rows) are made once and read by every pass while they are at hand, so the ground
-    rows of the week sweep are not computed again for each raster when they do not fit in the
-    row cache; each pass sums its chunks in the order a pass of its own would (the same bits).
+    ground rows) are made once and read by every pass before the next chunk's (the ground step
+    writes every chunk's rows into the same arrays), so the ground rows of the week sweep are
+    not computed again for each raster; each pass sums its chunks in the order a pass of its
+    own would (the same bits).
     """
     problem, draws, plan, tables = loop.problem, loop.draws, loop.plan, loop.tables
     frames, footprint, stopwatch = loop.frames, loop.footprint, loop.stopwatch

@@ -62,8 +62,6 @@ MAX_SHELTER_NODES = 64
 SHELTER_GRID = np.concatenate([[0.01], np.round(np.arange(0.05, 1.0001, 0.05), 10)])
 #: draws × samples per chunk of the ground step (four float64 rows each)
 GROUND_CHUNK_ELEMENTS = 2**21
-#: largest memory kept for ground rows reused across population rasters [bytes]
-ROW_CACHE_BYTES = 512 * 2**20
 
 
 @dataclass(frozen=True)
@@ -226,9 +224,8 @@ class GroundStep:
     dem_jacobian: np.ndarray | None = None
     shelter_origin: np.ndarray | None = None
     shelter_jacobian: np.ndarray | None = None
-    #: rows already computed, by sample range (kept while they fit in ROW_CACHE_BYTES)
-    _cache: dict = dataclasses.field(default_factory=dict)
-    _cached_bytes: int = 0
+    #: the four row arrays every chunk writes into (made at the first chunk, for the largest)
+    _buffers: tuple[np.ndarray, ...] = ()
 
     @classmethod
     def prepare(
@@ -361,20 +358,33 @@ class GroundStep:
         wind_factor: np.ndarray,
         draws: Draws,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Per-draw distance, fall time, A_c·P_F and height of fall of samples [lo, hi).
+        """Per-draw distance, fall time, A_c·P_F and height of fall of samples [lo, hi), and the
+        draws lost per sample to the terrain and to the shelter raster.
 
-        The rows depend on the samples and draws only (not on the population raster): a range
-        computed before is returned from a cache (runs of the week sweep on several rasters).
+        The four rows are views of arrays this step keeps and the next call writes again: read
+        them before asking for another range (the route loop reads each chunk's rows in every
+        pass before the next chunk, docs/model.md §12.5). A run's chunks thus write into the
+        same memory instead of touching fresh pages (docs/benchmarks.md, "The ground rows'
+        memory").
         """
-        key = (lo, hi)
-        if key in self._cache:
-            return self._cache[key]
-        rows = self._rows(lo, hi, frames_course_east, frames_course_north, wind_factor, draws)
-        size = sum(int(getattr(a, "nbytes", 0)) for a in rows)
-        if self._cached_bytes + size <= ROW_CACHE_BYTES:
-            self._cache[key] = rows
-            self._cached_bytes += size
-        return rows
+        return self._rows(lo, hi, frames_course_east, frames_course_north, wind_factor, draws)
+
+    def _outputs(self, n: int, n_draws: int) -> tuple[np.ndarray, ...]:
+        """The kernel's four output arrays for n samples: views of the kept buffers (made, or
+        made larger, on the first call that needs them)."""
+        width = n_draws if self.terrain is not None else 1
+        kept = self._buffers
+        if not kept or kept[0].shape[0] < n or kept[0].shape[1] != n_draws:
+            from riskroute.engine._ground_kernels import empty_rows  # numba: no huge pages
+
+            rows = max(n, min(self.chunk_size(n_draws), self.agl.size))
+            self._buffers = (
+                empty_rows(rows, n_draws),
+                empty_rows(rows, n_draws),
+                empty_rows(rows, n_draws),
+                empty_rows(rows, width),
+            )
+        return tuple(b[:n] for b in self._buffers)
 
     def _rows(
         self,
@@ -464,6 +474,7 @@ class GroundStep:
             sh_row,
             np.ascontiguousarray(sh_jac),
             TERRAIN_TOLERANCE_M,
+            *self._outputs(hi - lo, draws.n),
         )
 
 

@@ -5,6 +5,7 @@ no departure hour cuts takes the chosen hour's pass from the sweep instead of ru
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from helpers import REPO
 
@@ -13,7 +14,7 @@ CONFIG = REPO / "configs" / "jacksboro_terrain.yaml"
 FLAT = ("terrain=null", "route.altitude_reference=agl", "simulation.draws=500")
 
 
-def _run(monkeypatch, cache_bytes: int):
+def _run(monkeypatch, overrides=FLAT):
     import riskroute.engine.ground as ground
     from riskroute.config import load_config
     from riskroute.pipeline import run_config
@@ -25,25 +26,42 @@ def _run(monkeypatch, cache_bytes: int):
         calls.append((lo, hi))
         return rows(self, lo, hi, *args)
 
-    monkeypatch.setattr(ground, "ROW_CACHE_BYTES", cache_bytes)
     monkeypatch.setattr(ground.GroundStep, "_rows", counted)
-    result = run_config(load_config(CONFIG, FLAT), report_models=False).result
+    result = run_config(load_config(CONFIG, overrides), report_models=False).result
     return result, calls
 
 
-def test_without_a_row_cache_each_chunk_is_made_once_not_once_per_pass(monkeypatch):
-    result, calls = _run(monkeypatch, 0)
+def test_each_chunk_is_made_once_not_once_per_pass(monkeypatch):
+    result, calls = _run(monkeypatch)
     sweep = result.extras["by_departure_hour"]
     assert len(sweep) == 168
     # one chunk (845 samples × 500 draws), one run of samples: the sweep's three rasters share
     # its rows, and the chosen hour's pass is the sweep's on its raster: 1, not 3 + 1
     assert calls == [(0, 845)]
-    cached, cached_calls = _run(monkeypatch, 512 * 2**20)
-    assert cached_calls == [(0, 845)]
-    assert np.array_equal(result.fatalities_per_event, cached.fatalities_per_event)
-    assert np.array_equal(result.draw_totals, cached.draw_totals)
-    assert [r["fatalities_per_flight_hour"] for r in sweep] == [
-        r["fatalities_per_flight_hour"] for r in cached.extras["by_departure_hour"]
+
+
+@pytest.mark.parametrize("overrides", [FLAT, ("simulation.draws=500",)], ids=["flat", "terrain"])
+def test_chunks_writing_into_the_same_rows_give_the_bits_of_fresh_rows(monkeypatch, overrides):
+    """The ground step's chunks share its row arrays; a run whose chunks each get fresh arrays
+    (the kept buffers dropped before every chunk) gives the same numbers, bit for bit."""
+    import riskroute.engine.ground as ground
+
+    monkeypatch.setattr(ground, "GROUND_CHUNK_ELEMENTS", 100 * 500)  # 9 chunks of 100 samples
+    shared, calls = _run(monkeypatch, overrides)
+    assert len(calls) == 9
+    outputs = ground.GroundStep._outputs
+
+    def fresh(self, n, n_draws):
+        self._buffers = ()
+        return outputs(self, n, n_draws)
+
+    monkeypatch.setattr(ground.GroundStep, "_outputs", fresh)
+    alone, _ = _run(monkeypatch, overrides)
+    assert np.array_equal(shared.fatalities_per_event, alone.fatalities_per_event)
+    assert np.array_equal(shared.draw_totals, alone.draw_totals)
+    assert shared.extras["mean_harm_area_m2"] == alone.extras["mean_harm_area_m2"]
+    assert [r["fatalities_per_flight_hour"] for r in shared.extras["by_departure_hour"]] == [
+        r["fatalities_per_flight_hour"] for r in alone.extras["by_departure_hour"]
     ]
 
 
@@ -66,7 +84,7 @@ def test_passes_equal_one_pass_per_raster(monkeypatch):
         return out
 
     monkeypatch.setattr(sweep, "_run_passes", check)
-    _run(monkeypatch, 512 * 2**20)
+    _run(monkeypatch)
     assert seen == [3]  # Jacksboro's one run of samples over its three population rasters
 
 
@@ -75,7 +93,7 @@ def test_the_chosen_hours_pass_is_the_sweeps_and_equals_running_it_again(monkeyp
     import riskroute.engine.route_risk as route_risk
     import riskroute.engine.sweep as sweep
 
-    taken, _ = _run(monkeypatch, 512 * 2**20)
+    taken, _ = _run(monkeypatch)
     hours = sweep._sweep_hours
 
     def without_whole_route(*args, **kwargs):
@@ -83,7 +101,7 @@ def test_the_chosen_hours_pass_is_the_sweeps_and_equals_running_it_again(monkeyp
         return sweep._Sweep(found.rows, found.worst_hour)  # nothing to take: the pass runs
 
     monkeypatch.setattr(route_risk, "_sweep_hours", without_whole_route)
-    again, calls = _run(monkeypatch, 0)
+    again, calls = _run(monkeypatch)
     assert calls == [(0, 845), (0, 845)]  # the sweep's, then the chosen hour's pass
     assert np.array_equal(taken.fatalities_per_event, again.fatalities_per_event)
     assert np.array_equal(taken.draw_totals, again.draw_totals)

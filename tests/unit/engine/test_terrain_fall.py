@@ -166,6 +166,7 @@ def kernel_case(dem, agl, n_draws=150, seed=2, slope=True, col0=None, course=(1.
         np.ascontiguousarray(dem.ravel()), cols, rows, np.array([col0]), np.array([row0]), jac,
         np.array([np.nanmax(dem)]), bound, skip_top, node_step, np.empty(0), 1, 1, np.zeros(1),
         np.zeros(1), np.zeros((1, 2, 2)), 1e-6,
+        *(np.empty((1, n_draws)) for _ in range(4)),
     )  # fmt: skip
     reference = np.empty(n_draws)
     for j in range(n_draws):
