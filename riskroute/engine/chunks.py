@@ -101,6 +101,8 @@ class _ChunkSums:
     draw_totals: np.ndarray
     impact_density: ImpactDensity | None
     ground: _GroundSums | None = None
+    #: the impact density's tiles as accumulated (to join passes over runs of samples)
+    tiles: _ImpactTiles | None = None
 
 
 @dataclass
@@ -408,6 +410,7 @@ def _run_passes(
                 draw_totals[p],
                 tiles.result() if tiles is not None else None,
                 ground_sums if ground is not None else None,
+                tiles,
             )
         )
     return results

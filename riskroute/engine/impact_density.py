@@ -127,6 +127,31 @@ class _ImpactTiles:
                 tile = self.tiles[key][1]
                 tile[r_a - tr * size : r_b - tr * size, c_a - tc * size : c_b - tc * size] += piece
 
+    @classmethod
+    def join(cls, parts: list[_ImpactTiles]) -> _ImpactTiles:
+        """The tiles of one pass over the samples of ``parts`` (passes over consecutive runs of
+        samples on one grid, in route order): each cell the sum of the parts' cells in that
+        order, as one pass would have added their chunks (bit for bit: a tile starts at +0)."""
+        joined = cls(parts[0].pop)
+        for part in parts:
+            if part.bounds is None:
+                continue
+            if joined.bounds is None:
+                joined.bounds = list(part.bounds)
+            else:
+                joined.bounds = [
+                    min(joined.bounds[0], part.bounds[0]),
+                    min(joined.bounds[1], part.bounds[1]),
+                    max(joined.bounds[2], part.bounds[2]),
+                    max(joined.bounds[3], part.bounds[3]),
+                ]
+            for key, (window, values) in part.tiles.items():
+                if key in joined.tiles:
+                    joined.tiles[key][1][...] += values
+                else:
+                    joined.tiles[key] = (window, values.copy())
+        return joined
+
     def result(self) -> ImpactDensity | None:
         if self.bounds is None:
             return None

@@ -177,6 +177,7 @@ def _ballistic_route_risk(
                 times,
                 sample_time,
                 progress=progress,
+                compiled=compiled,
             )
             chosen: float = float(sweep.worst_hour)
         else:
@@ -185,8 +186,8 @@ def _ballistic_route_risk(
         index = times.raster_index(float(chosen), sample_time)
         ranges = [(a, b, times.rasters[index[a]]) for a, b in _constant_runs(index)]
         frames = dataclasses.replace(frames, density_under=_density_under(problem, times, index))
-    if sweep is not None and sweep.whole_route:
-        sums = sweep.whole_route[int(index[0])]  # the sweep's pass on the chosen hour's raster
+    if sweep is not None:
+        sums = sweep.hour_pass(index)  # the sweep's passes on the chosen hour's rasters
     else:
         sums = _run_chunks(loop, progress, ground, ranges, compiled=compiled)
     if ground is not None and sums.ground is not None:

@@ -10,10 +10,12 @@ import numpy as np
 from riskroute.engine.chunks import (
     _check_lost_impacts,
     _ChunkSums,
+    _GroundSums,
     _RouteLoop,
     _run_passes,
 )
 from riskroute.engine.ground import GroundStep
+from riskroute.engine.impact_density import _ImpactTiles
 from riskroute.population.times import (
     PopulationTimes,
     hour_sweep_rows,
@@ -22,13 +24,52 @@ from riskroute.population.times import (
 
 @dataclass(frozen=True)
 class _Sweep:
-    """The risk of a departure at each hour of the week (``rows``) and the worst hour."""
+    """The risk of a departure at each hour of the week (``rows``) and the worst hour, with every
+    pass the sweep ran: ``passes[(a, r)]`` the run of samples starting at ``a`` on raster ``r``,
+    ``runs`` the runs ``(a, b)`` in route order."""
 
     rows: list[dict]
     worst_hour: int
-    #: with one run of samples (no raster changes along the route for any hour): the whole
-    #: route's pass on each raster, by raster index, which is the chosen hour's pass too
-    whole_route: dict[int, _ChunkSums] = field(default_factory=dict)
+    runs: list[tuple[int, int]] = field(default_factory=list)
+    passes: dict[tuple[int, int], _ChunkSums] = field(default_factory=dict)
+
+    def hour_pass(self, index: np.ndarray) -> _ChunkSums:
+        """The whole route's sums for the hour whose raster of each sample is ``index``: each
+        run's pass on its raster, joined in route order (:func:`_join_runs`)."""
+        return _join_runs([self.passes[(a, int(index[a]))] for a, _ in self.runs], self.runs)
+
+
+def _join_runs(parts: list[_ChunkSums], runs: list[tuple[int, int]]) -> _ChunkSums:
+    """One pass's sums from the passes of consecutive runs of samples, each of which filled only
+    its own samples: the bits of one pass over those runs as its ranges, because every sum
+    starts from zero and adds its chunks in route order (the per-draw totals, the impact
+    tiles' cells, the mean harm's sum: ``(c1 + c2) + c3`` either way)."""
+    if len(parts) == 1:
+        return parts[0]
+    first = parts[0]
+    f_mean = first.f_mean.copy()
+    outside = first.outside.copy()
+    nodata = first.nodata.copy()
+    draw_totals = np.zeros_like(first.draw_totals)
+    ground = None
+    if first.ground is not None:
+        ground = _GroundSums.empty(f_mean.size)
+    for part, (a, b) in zip(parts, runs, strict=True):
+        f_mean[a:b] = part.f_mean[a:b]
+        outside[a:b] = part.outside[a:b]
+        nodata[a:b] = part.nodata[a:b]
+        draw_totals += part.draw_totals
+        if ground is not None and part.ground is not None:
+            ground.fall_mean[a:b] = part.ground.fall_mean[a:b]
+            ground.terrain_lost[a:b] = part.ground.terrain_lost[a:b]
+            ground.shelter_lost[a:b] = part.ground.shelter_lost[a:b]
+            ground.harm_sum += part.ground.harm_sum
+            ground.harm_count += part.ground.harm_count
+    tiles = None
+    if all(part.tiles is not None for part in parts):
+        tiles = _ImpactTiles.join([part.tiles for part in parts if part.tiles is not None])
+    density = tiles.result() if tiles is not None else None
+    return _ChunkSums(f_mean, outside, nodata, draw_totals, density, ground, tiles)
 
 
 def _sweep_hours(
@@ -37,6 +78,7 @@ def _sweep_hours(
     times: PopulationTimes,
     sample_time: np.ndarray,
     progress: Callable[[int, int], None] | None = None,
+    compiled: bool | None = None,
 ) -> _Sweep:
     """Per-draw totals for a departure at every hour of the week, with common random numbers.
 
@@ -45,10 +87,9 @@ def _sweep_hours(
     points: only the density differs), and each hour's per-draw totals are the sum over the
     runs of its rasters' totals (docs/model.md §12.5).
 
-    With one run of samples (a flight no departure hour cuts: every flight under an hour) each
-    raster's pass covers the whole route and is kept, with the problem's impact density and
-    ``progress`` called over it, so that the chosen hour's pass is one of them
-    (:attr:`_Sweep.whole_route`) and is not run again.
+    Every pass is kept, with the problem's impact density, and ``progress`` is called over the
+    route, so that the chosen hour's result is joined from the sweep's passes
+    (:meth:`_Sweep.hour_pass`) instead of a pass run again.
     """
     problem, draws = loop.problem, loop.draws
     hours = np.arange(168)
@@ -59,28 +100,37 @@ def _sweep_hours(
     change[1:] = (index[:, 1:] != index[:, :-1]).any(axis=0)
     starts = np.flatnonzero(change)
     stops = np.append(starts[1:], n)
-    totals: dict[tuple[int, int], np.ndarray] = {}
-    whole = starts.size == 1
-    whole_route: dict[int, _ChunkSums] = {}
-    for a, b in zip(starts.tolist(), stops.tolist(), strict=True):
+    runs = list(zip(starts.tolist(), stops.tolist(), strict=True))
+    passes: dict[tuple[int, int], _ChunkSums] = {}
+    for a, b in runs:
         used = np.unique(index[:, a]).tolist()
         # one pass per raster, the run's impacts made once for all of them (_run_passes)
-        passes = _run_passes(
+        found = _run_passes(
             loop,
-            progress if whole else None,
+            None if progress is None else _offset_progress(progress, a),
             ground,
             [(a, b, [times.rasters[r] for r in used])],
-            impact_density=whole and bool(problem.impact_density),
+            impact_density=bool(problem.impact_density),
+            compiled=compiled,
         )
-        for r, sums in zip(used, passes, strict=True):
+        for r, sums in zip(used, found, strict=True):
             _check_lost_impacts(problem, sums.outside, sums.nodata, draws.n, loop.footprint.radius)
-            totals[(a, r)] = sums.draw_totals
-            if whole:
-                whole_route[r] = sums
+            passes[(a, r)] = sums
     per_hour = np.zeros((168, draws.n))
     for h in hours:
         for a in starts.tolist():
-            per_hour[h] += totals[(a, int(index[h, a]))]
+            per_hour[h] += passes[(a, int(index[h, a]))].draw_totals
     rows = hour_sweep_rows(per_hour, float(np.sum(problem.samples.dt_s)), index[:, 0], times)
     worst = int(np.argmax([row["fatalities_per_flight_hour"] for row in rows]))
-    return _Sweep(rows, worst, whole_route)
+    return _Sweep(rows, worst, runs, passes)
+
+
+def _offset_progress(
+    progress: Callable[[int, int], None], offset: int
+) -> Callable[[int, int], None]:
+    """``progress`` for a pass over the samples from ``offset`` on (the pass counts from 0)."""
+
+    def report(done: int, total: int) -> None:
+        progress(min(offset + done, total), total)
+
+    return report

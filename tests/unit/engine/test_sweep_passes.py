@@ -1,6 +1,7 @@
 """The week sweep makes each chunk's ground rows once for all the rasters of a run of samples
-(engine.chunks._run_passes), with the results of one pass per raster, bit for bit; a flight that
-no departure hour cuts takes the chosen hour's pass from the sweep instead of running it again."""
+(engine.chunks._run_passes), with the results of one pass per raster, bit for bit; the chosen
+hour's result is joined from the sweep's passes instead of a pass run again; the ground step's
+chunks share one set of row arrays."""
 
 from __future__ import annotations
 
@@ -88,23 +89,36 @@ def test_passes_equal_one_pass_per_raster(monkeypatch):
     assert seen == [3]  # Jacksboro's one run of samples over its three population rasters
 
 
-def test_the_chosen_hours_pass_is_the_sweeps_and_equals_running_it_again(monkeypatch):
-    """The result taken from the sweep equals a final pass run on the chosen hour's raster."""
+@pytest.mark.parametrize("speed", [15, 5], ids=["one run", "two runs"])
+def test_the_chosen_hour_is_joined_from_the_sweeps_passes_and_equals_a_pass_run_again(
+    monkeypatch, speed
+):
+    """The chosen hour's result is the sweep's passes on its rasters (joined in route order when
+    the hours cut the route into runs of samples: at 5 m/s the flight takes 70 min), with no
+    pass run again, and it equals one pass over those runs on those rasters, bit for bit."""
     import riskroute.engine.route_risk as route_risk
-    import riskroute.engine.sweep as sweep
+    from riskroute.engine.chunks import _run_chunks
 
-    taken, _ = _run(monkeypatch)
-    hours = sweep._sweep_hours
+    seen = {}
+    hours = route_risk._sweep_hours
 
-    def without_whole_route(*args, **kwargs):
-        found = hours(*args, **kwargs)
-        return sweep._Sweep(found.rows, found.worst_hour)  # nothing to take: the pass runs
+    def kept(loop, ground, times, sample_time, **kwargs):
+        sweep = hours(loop, ground, times, sample_time, **kwargs)
+        index = times.raster_index(float(sweep.worst_hour), sample_time)
+        ranges = [(a, b, times.rasters[index[a]]) for a, b in sweep.runs]
+        seen.update(sweep=sweep, alone=_run_chunks(loop, None, ground, ranges))
+        return sweep
 
-    monkeypatch.setattr(route_risk, "_sweep_hours", without_whole_route)
-    again, calls = _run(monkeypatch)
-    assert calls == [(0, 845), (0, 845)]  # the sweep's, then the chosen hour's pass
-    assert np.array_equal(taken.fatalities_per_event, again.fatalities_per_event)
-    assert np.array_equal(taken.draw_totals, again.draw_totals)
-    assert taken.lost_impact_fraction == again.lost_impact_fraction
-    assert np.array_equal(taken.impact_density.probability, again.impact_density.probability)
-    assert taken.extras["mean_harm_area_m2"] == again.extras["mean_harm_area_m2"]
+    monkeypatch.setattr(route_risk, "_sweep_hours", kept)
+    result, calls = _run(monkeypatch, (*FLAT, f"route.speed_mps={speed}"))
+    sweep, alone = seen["sweep"], seen["alone"]
+    assert len(sweep.runs) == (1 if speed == 15 else 2)
+    # one chunk per run at 500 draws: the sweep's, then the pass run here, and no final pass
+    assert calls == [*sweep.runs, *sweep.runs]
+    assert np.array_equal(result.fatalities_per_event, alone.f_mean)
+    assert np.array_equal(result.draw_totals, alone.draw_totals)
+    assert result.lost_impact_fraction == float(
+        (alone.outside.sum() + alone.nodata.sum()) / (500 * alone.f_mean.size)
+    )
+    assert np.array_equal(result.impact_density.probability, alone.impact_density.probability)
+    assert result.extras["mean_harm_area_m2"] == alone.ground.harm_sum / alone.ground.harm_count
