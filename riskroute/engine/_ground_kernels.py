@@ -33,7 +33,7 @@ from riskroute.engine._terrain_kernels import _blend, _locate, terrain_falls
 #: numba renews a cached function only when its own file changes, and the cache holds the code
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
-NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "fc169e55e4f16a68"}
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b650a770bfc8a4ca"}
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -20,10 +20,9 @@ a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:fu
 * **the fall height** ``H = z − T(p(H*))`` at the root H* (exact on flat ground, where the root
   is ``z − T``).
 
-The per-draw path is inlined (``inline="always"``) into :func:`terrain_falls`, one call per
-sample: numba passes each array of a call field by field, and ~10 such calls per draw cost more
-than the look-ups themselves (docs/benchmarks.md, "Issue 29"); the march, the rarer path, stays a
-call (every helper inlined, the first compilation took 98 s instead of 19 s).
+The per-draw path is inlined into :func:`terrain_falls`, one call per sample (numba passes each
+array of a call field by field: ~10 calls per draw cost more than the look-ups, docs/benchmarks.md
+"Issue 29"); the march, the rarer path, stays a call (all inlined, compiling took 98 s, not 19).
 """
 
 from __future__ import annotations
@@ -60,7 +59,7 @@ def _interval_from(heights, value, lo, hi, from_lo):
         return hi - 1
     if value != value:
         return lo  # NaN: where _interval_in's search ends
-    step = 1
+    step = 1  # the gallop: a, b with heights[a] ≤ value < heights[b], then bisected
     if from_lo:
         a = lo
         while a + step < hi and heights[a + step] <= value:
@@ -553,10 +552,9 @@ def terrain_falls(
     heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north, z, agl, dem, geo,
     t_max, slope_bound, skip_top, node_step, tol, falls, nodes, weights, out_d, out_t,
 ):  # fmt: skip
-    """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where the fall is
-    lost), its located height node and weight into ``nodes`` and ``weights``, and the impact
-    distance and fall time there into ``out_d`` and ``out_t`` (read right after the solve, while
-    the table entries are at hand); returns the count lost.
+    """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where lost), its
+    height node and weight into ``nodes``, ``weights``, the distance and fall time there into
+    ``out_d``, ``out_t`` (read right after the solve, the table at hand); returns the count lost.
 
     ``z`` the aircraft's elevation, ``t_max`` the highest terrain in the sample's footprint box,
     ``slope_bound`` the bound on the terrain's slope there [m/m] (inf: none), ``skip_top`` the
