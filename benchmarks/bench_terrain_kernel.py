@@ -9,6 +9,9 @@ numba cache in the temporary folder), then times both kernels chunk by chunk, al
 ``--repeats``, and prints their ratio, the largest differences of the fall heights, distances,
 fall times and harm, and whether the lost-draw counts agree.
 
+The kernel of this checkout writes into arrays made once per chunk (as the engine's chunks write
+into the ground step's kept arrays); a revision before 49c0b06 makes its outputs at every call.
+
     python benchmarks/bench_terrain_kernel.py [--base 2ee0dee] [--draws 10000] [--repeats 3]
 """
 
@@ -16,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import os
 import subprocess
 import sys
@@ -32,6 +36,8 @@ from riskroute.pipeline import run_config
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "configs" / "jacksboro_terrain.yaml"
 FILES = ("_ground_kernels.py", "_terrain_kernels.py")
+#: the kernel's inputs (since 49c0b06 four output arrays follow them)
+N_INPUTS = 32
 
 
 def recorded_chunks(draws: int) -> list[tuple]:
@@ -77,10 +83,18 @@ def main() -> None:
     parser.add_argument("--draws", type=int, default=10000)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
-    chunks = [c for c in recorded_chunks(args.draws) if c[15].size > 0]  # those with terrain
+    # those with terrain; their recorded outputs (the ground step's kept arrays) are replaced by
+    # arrays of each chunk's own, made once, as the engine reuses its arrays from chunk to chunk
+    inputs = [c[:N_INPUTS] for c in recorded_chunks(args.draws) if c[15].size > 0]
+    chunks = [(*c, *(np.empty((c[5].size, c[13].size)) for _ in range(4))) for c in inputs]
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["NUMBA_CACHE_DIR"] = str(Path(tmp) / "numba")
-        base = base_kernel(args.base, Path(tmp))
+        base_rows = base_kernel(args.base, Path(tmp))
+        takes_outputs = len(inspect.signature(base_rows.py_func).parameters) > N_INPUTS
+
+        def base(*chunk):  # a revision before 49c0b06 makes its own outputs
+            return base_rows(*(chunk if takes_outputs else chunk[:N_INPUTS]))
+
         base(*chunks[-1])  # compile both
         kernels.ground_rows(*chunks[-1])
         load = os.getloadavg()
@@ -99,7 +113,7 @@ def main() -> None:
                     out = kernel(*chunk)
                     best[name] = min(best[name], time.perf_counter() - start)
                     if name == "base":
-                        reference = out
+                        reference = [np.copy(a) for a in out]
             for k in range(3):  # distance, fall time, harm: relative
                 scale = np.maximum(np.abs(reference[k]), 1e-300)
                 worst[k] = max(worst[k], float(np.max(np.abs(out[k] - reference[k]) / scale)))

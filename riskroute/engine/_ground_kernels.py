@@ -27,13 +27,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from riskroute.engine._terrain_kernels import _blend, _locate, terrain_falls
+from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, terrain_falls
 
 #: The first 16 hex digits of the SHA-256 of each compiled module whose kernels this file's call.
 #: numba renews a cached function only when its own file changes, and the cache holds the code
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
-NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b650a770bfc8a4ca"}
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b905ab77523a7d82"}
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -178,7 +178,6 @@ def ground_rows(
             s_lost[i] = s_lost_here
             continue
         nodes = np.full(n_draws, -1, dtype=np.int64)
-        weights = np.empty(n_draws)
         geo = np.empty(8)
         geo[0] = dem_col[i]
         geo[1] = dem_row[i]
@@ -191,11 +190,12 @@ def ground_rows(
         lost_here = terrain_falls(
             heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
             elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
-            tol, out_fall[i], nodes, weights, out_d[i], out_t[i],
+            tol, out_fall[i], nodes,
         )  # fmt: skip
         for j in range(n_draws):
-            lf = nodes[j]
-            wf = weights[j]
+            lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
+            out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
+            out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
             if with_shelter:
                 s_lost_here += _shelter_harm(
                     out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,

@@ -20,9 +20,10 @@ a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:fu
 * **the fall height** ``H = z − T(p(H*))`` at the root H* (exact on flat ground, where the root
   is ``z − T``).
 
-The per-draw path is inlined into :func:`terrain_falls`, one call per sample (numba passes each
-array of a call field by field: ~10 calls per draw cost more than the look-ups, docs/benchmarks.md
-"Issue 29"); the march, the rarer path, stays a call (all inlined, compiling took 98 s, not 19).
+The per-draw path is inlined (``inline="always"``) into :func:`terrain_falls`, one call per
+sample: numba passes each array of a call field by field, and ~10 such calls per draw cost more
+than the look-ups themselves (docs/benchmarks.md, "Issue 29"); the march, the rarer path, stays a
+call (every helper inlined, the first compilation took 98 s instead of 19 s).
 """
 
 from __future__ import annotations
@@ -47,38 +48,6 @@ def _interval_in(heights, value, lo, hi):
         else:
             hi = mid
     return lo
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _interval_from(heights, value, lo, hi, from_lo):
-    """:func:`_interval_in`, its search galloping from ``lo`` (``from_lo``) or from ``hi``: the
-    same interval in fewer steps when ``value`` is near that end (strictly ascending nodes)."""
-    if value <= heights[lo]:
-        return lo
-    if value >= heights[hi]:
-        return hi - 1
-    if value != value:
-        return lo  # NaN: where _interval_in's search ends
-    step = 1  # the gallop: a, b with heights[a] ≤ value < heights[b], then bisected
-    if from_lo:
-        a = lo
-        while a + step < hi and heights[a + step] <= value:
-            a += step
-            step *= 2
-        b = min(a + step, hi)
-    else:
-        b = hi
-        while b - step > lo and heights[b - step] > value:
-            b -= step
-            step *= 2
-        a = max(b - step, lo)
-    while b - a > 1:
-        mid = (a + b) // 2
-        if heights[mid] <= value:
-            a = mid
-        else:
-            b = mid
-    return a
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -121,8 +90,6 @@ def _blend(table, k0, k1, wk, l0, wl, j):
     l1 = l0 if wl == 0.0 else l0 + 1
     a = np.float64(table[k0, l0, j])
     b = np.float64(table[k0, l1, j])
-    if wk == 0.0:
-        return (1.0 - wl) * a + wl * b
     c = np.float64(table[k1, l0, j])
     d = np.float64(table[k1, l1, j])
     return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
@@ -132,8 +99,6 @@ def _blend(table, k0, k1, wk, l0, wl, j):
 def _at_node(table, k0, k1, wk, node, j):
     """Table value of draw j at height node l, blended over speed rows k0, k1 (the bits of
     :func:`_blend` at weight 0)."""
-    if wk == 0.0:
-        return np.float64(table[k0, node, j])
     return (1.0 - wk) * np.float64(table[k0, node, j]) + wk * np.float64(table[k1, node, j])
 
 
@@ -375,7 +340,7 @@ def _node_search(
             estimate = heights[lo] - g_lo / slope
         else:
             estimate = heights[hi] - g_hi / slope
-        node = _interval_from(heights, estimate, lo, hi, below)
+        node = _interval_in(heights, estimate, lo, hi)
         c = node + 1 if below else node
         if it >= 4:
             c = (lo + hi) // 2  # regula falsi slow: bisect the nodes
@@ -550,11 +515,10 @@ def solve_fall(
 @njit(cache=True, nogil=True)
 def terrain_falls(
     heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north, z, agl, dem, geo,
-    t_max, slope_bound, skip_top, node_step, tol, falls, nodes, weights, out_d, out_t,
+    t_max, slope_bound, skip_top, node_step, tol, falls, nodes,
 ):  # fmt: skip
-    """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where lost), its
-    height node and weight into ``nodes``, ``weights``, the distance and fall time there into
-    ``out_d``, ``out_t`` (read right after the solve, the table at hand); returns the count lost.
+    """Height of fall [m] of every draw of one sample into ``falls`` (``agl`` where the fall is
+    lost) and its node interval into ``nodes`` (−1 where lost); returns the count lost.
 
     ``z`` the aircraft's elevation, ``t_max`` the highest terrain in the sample's footprint box,
     ``slope_bound`` the bound on the terrain's slope there [m/m] (inf: none), ``skip_top`` the
@@ -588,13 +552,11 @@ def terrain_falls(
             fw * wind_north[j], z, h_start, l_start, w_start, dem, geo, cum, can_skip, skip_top,
             monotone, guess, slope, tol,
         )  # fmt: skip
-        if not found:
+        if found:
+            falls[j] = fall
+            nodes[j] = guess
+        else:
             lost += 1
-            fall = agl
-        lf, wf = _locate_near(heights, fall, guess if found else -1)
-        falls[j] = fall
-        nodes[j] = lf
-        weights[j] = wf
-        out_d[j] = _blend(distance, a0, a1, w, lf, wf, j)
-        out_t[j] = _blend(fall_time, a0, a1, w, lf, wf, j)
+            falls[j] = agl
+            nodes[j] = -1
     return lost
