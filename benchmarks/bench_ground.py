@@ -11,7 +11,9 @@ Twins of ``configs/jacksboro_terrain.yaml`` (845 samples, the same draws):
 plus the intermediate variants (terrain alone, shelter alone, …) for the split. Each variant's
 time is the best of ``--repeats``. Two measures:
 
-* default, in one process: ``run_config`` (route, rasters, engine; no output files);
+* default, in one process: ``run_config`` (route, rasters, engine; no output files), with the
+  engine's split of the fastest run (``RiskResult.extras["timings_s"]``: the ground step's
+  tables, its kernel rows, the route loop's passes) [s];
 * ``--cli``: issue 29's measure, "compute" = the wall time of ``riskroute run`` less that of
   ``riskroute check --validate-only`` of the same config and overrides (subprocesses, the
   config's output formats written into a temporary folder).
@@ -95,10 +97,26 @@ def main() -> None:
             times[name] = _cli_seconds(overrides, args.repeats)
         else:
             config = load_config(CONFIG, overrides=overrides)
-            times[name] = best_of(
-                lambda c=config: run_config(c, impact_density=False), args.repeats
+            runs: list = []
+
+            def run(c=config, kept=runs):
+                start = time.perf_counter()
+                result = run_config(c, impact_density=False).result
+                kept.append((time.perf_counter() - start, result))
+
+            times[name] = best_of(run, args.repeats)
+            fastest = min(runs[1:], key=lambda r: r[0])[1]  # runs[0]: best_of's warm-up
+            stages = fastest.extras.get("timings_s", {})
+        split = ""
+        if not args.cli:
+            split = "   engine: " + ", ".join(
+                f"{stage} {stages.get(stage, 0.0):.3f}"
+                for stage in ("ground_tables", "ground", "kernel")
             )
-        print(f"    {name:24s} {times[name]:7.3f} s   {times[name] / times['bare']:5.2f} × bare")
+        print(
+            f"    {name:24s} {times[name]:7.3f} s   {times[name] / times['bare']:5.2f} × bare"
+            + split
+        )
     for variant, base, limit in TARGETS:
         ratio = times[variant] / times[base]
         verdict = "PASS" if ratio <= limit else "MISS"
