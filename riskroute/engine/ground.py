@@ -362,10 +362,10 @@ class GroundStep:
         draws lost per sample to the terrain and to the shelter raster.
 
         The four rows are views of arrays this step keeps and the next call writes again: read
-        them before asking for another range (the route loop reads each chunk's rows in every
-        pass before the next chunk, docs/model.md §12.5). A run's chunks thus write into the
-        same memory instead of touching fresh pages (docs/benchmarks.md, "The ground rows'
-        memory").
+        them before asking for another range, and from one thread at a time (the route loop
+        reads each chunk's rows in every pass before the next chunk, docs/model.md §12.5; each
+        run has its own step). A run's chunks thus write into the same memory instead of
+        touching fresh pages (docs/benchmarks.md, "the ground rows' memory").
         """
         return self._rows(lo, hi, frames_course_east, frames_course_north, wind_factor, draws)
 
