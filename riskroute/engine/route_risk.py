@@ -184,7 +184,8 @@ def _ballistic_route_risk(
             departure = times.departure_hour_of_week
             chosen = departure if departure is not None else 0.0
         index = times.raster_index(float(chosen), sample_time)
-        ranges = [(a, b, times.rasters[index[a]]) for a, b in _constant_runs(index)]
+        if sweep is None:  # with a sweep, the chosen hour's result is joined from its passes
+            ranges = [(a, b, times.rasters[index[a]]) for a, b in _constant_runs(index)]
         frames = dataclasses.replace(frames, density_under=_density_under(problem, times, index))
     if sweep is not None:
         sums = sweep.hour_pass(index)  # the sweep's passes on the chosen hour's rasters
