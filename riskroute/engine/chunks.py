@@ -99,10 +99,15 @@ class _ChunkSums:
     outside: np.ndarray
     nodata: np.ndarray
     draw_totals: np.ndarray
-    impact_density: ImpactDensity | None
-    ground: _GroundSums | None = None
-    #: the impact density's tiles as accumulated (to join passes over runs of samples)
+    #: the impact density's tiles as accumulated (None without it; passes over runs of samples
+    #: join them)
     tiles: _ImpactTiles | None = None
+    ground: _GroundSums | None = None
+
+    @property
+    def impact_density(self) -> ImpactDensity | None:
+        """The impact-probability grid of these sums (None without one)."""
+        return self.tiles.result() if self.tiles is not None else None
 
 
 @dataclass
@@ -399,21 +404,11 @@ def _run_passes(
             done += hi - lo
             if progress is not None:
                 progress(min(done, n_samples), n_samples)
-    results = []
-    for p in range(n_passes):
-        tiles = impact_tiles[p]
-        results.append(
-            _ChunkSums(
-                f_mean[p],
-                outside[p],
-                nodata[p],
-                draw_totals[p],
-                tiles.result() if tiles is not None else None,
-                ground_sums if ground is not None else None,
-                tiles,
-            )
-        )
-    return results
+    shared = ground_sums if ground is not None else None
+    return [
+        _ChunkSums(f_mean[p], outside[p], nodata[p], draw_totals[p], impact_tiles[p], shared)
+        for p in range(n_passes)
+    ]
 
 
 def _check_lost_impacts(

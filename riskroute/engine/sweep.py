@@ -68,8 +68,7 @@ def _join_runs(parts: list[_ChunkSums], runs: list[tuple[int, int]]) -> _ChunkSu
     tiles = None
     if all(part.tiles is not None for part in parts):
         tiles = _ImpactTiles.join([part.tiles for part in parts if part.tiles is not None])
-    density = tiles.result() if tiles is not None else None
-    return _ChunkSums(f_mean, outside, nodata, draw_totals, density, ground, tiles)
+    return _ChunkSums(f_mean, outside, nodata, draw_totals, tiles, ground)
 
 
 def _sweep_hours(
