@@ -349,6 +349,23 @@ class GroundStep:
         """Samples per chunk so that the per-draw rows stay small."""
         return max(1, GROUND_CHUNK_ELEMENTS // max(n_draws, 1))
 
+    def _outputs(self, n: int, n_draws: int) -> tuple[np.ndarray, ...]:
+        """The kernel's four output arrays for n samples: views of the kept buffers (made, or
+        made larger, on the first call that needs them)."""
+        width = n_draws if self.terrain is not None else 1
+        kept = self._buffers
+        if not kept or kept[0].shape[0] < n or kept[0].shape[1] != n_draws:
+            from riskroute.engine._ground_kernels import empty_rows  # numba: no huge pages
+
+            rows = max(n, min(self.chunk_size(n_draws), self.agl.size))
+            self._buffers = (
+                empty_rows(rows, n_draws),
+                empty_rows(rows, n_draws),
+                empty_rows(rows, n_draws),
+                empty_rows(rows, width),
+            )
+        return tuple(b[:n] for b in self._buffers)
+
     def rows(
         self,
         lo: int,
@@ -367,34 +384,6 @@ class GroundStep:
         run has its own step). A run's chunks thus write into the same memory instead of
         touching fresh pages (docs/benchmarks.md, "the ground rows' memory").
         """
-        return self._rows(lo, hi, frames_course_east, frames_course_north, wind_factor, draws)
-
-    def _outputs(self, n: int, n_draws: int) -> tuple[np.ndarray, ...]:
-        """The kernel's four output arrays for n samples: views of the kept buffers (made, or
-        made larger, on the first call that needs them)."""
-        width = n_draws if self.terrain is not None else 1
-        kept = self._buffers
-        if not kept or kept[0].shape[0] < n or kept[0].shape[1] != n_draws:
-            from riskroute.engine._ground_kernels import empty_rows  # numba: no huge pages
-
-            rows = max(n, min(self.chunk_size(n_draws), self.agl.size))
-            self._buffers = (
-                empty_rows(rows, n_draws),
-                empty_rows(rows, n_draws),
-                empty_rows(rows, n_draws),
-                empty_rows(rows, width),
-            )
-        return tuple(b[:n] for b in self._buffers)
-
-    def _rows(
-        self,
-        lo: int,
-        hi: int,
-        frames_course_east: np.ndarray,
-        frames_course_north: np.ndarray,
-        wind_factor: np.ndarray,
-        draws: Draws,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         sl = slice(lo, hi)
         empty1 = np.empty(0)
         empty_i = np.zeros((hi - lo, 2, 2))

@@ -21,13 +21,13 @@ def _run(monkeypatch, overrides=FLAT):
     from riskroute.pipeline import run_config
 
     calls = []
-    rows = ground.GroundStep._rows
+    rows = ground.GroundStep.rows
 
     def counted(self, lo, hi, *args):
         calls.append((lo, hi))
         return rows(self, lo, hi, *args)
 
-    monkeypatch.setattr(ground.GroundStep, "_rows", counted)
+    monkeypatch.setattr(ground.GroundStep, "rows", counted)
     result = run_config(load_config(CONFIG, overrides), report_models=False).result
     return result, calls
 
