@@ -140,6 +140,20 @@ class _GroundSums:
         self.harm_sum += float(harm.sum())
         self.harm_count += int(harm.size)
 
+    @classmethod
+    def join(cls, parts: list[_GroundSums], runs: list[tuple[int, int]]) -> _GroundSums:
+        """The sums of one pass over consecutive runs of samples from each run's own (part k
+        filled samples ``runs[k]``): the per-sample values taken, the harm's sum added in route
+        order (the bits of one pass over those runs)."""
+        joined = cls.empty(parts[0].fall_mean.size)
+        for part, (a, b) in zip(parts, runs, strict=True):
+            joined.fall_mean[a:b] = part.fall_mean[a:b]
+            joined.terrain_lost[a:b] = part.terrain_lost[a:b]
+            joined.shelter_lost[a:b] = part.shelter_lost[a:b]
+            joined.harm_sum += part.harm_sum
+            joined.harm_count += part.harm_count
+        return joined
+
 
 @dataclass(frozen=True)
 class _RouteLoop:

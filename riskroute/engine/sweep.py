@@ -51,20 +51,13 @@ def _join_runs(parts: list[_ChunkSums], runs: list[tuple[int, int]]) -> _ChunkSu
     outside = first.outside.copy()
     nodata = first.nodata.copy()
     draw_totals = np.zeros_like(first.draw_totals)
-    ground = None
-    if first.ground is not None:
-        ground = _GroundSums.empty(f_mean.size)
     for part, (a, b) in zip(parts, runs, strict=True):
         f_mean[a:b] = part.f_mean[a:b]
         outside[a:b] = part.outside[a:b]
         nodata[a:b] = part.nodata[a:b]
         draw_totals += part.draw_totals
-        if ground is not None and part.ground is not None:
-            ground.fall_mean[a:b] = part.ground.fall_mean[a:b]
-            ground.terrain_lost[a:b] = part.ground.terrain_lost[a:b]
-            ground.shelter_lost[a:b] = part.ground.shelter_lost[a:b]
-            ground.harm_sum += part.ground.harm_sum
-            ground.harm_count += part.ground.harm_count
+    grounds = [part.ground for part in parts if part.ground is not None]
+    ground = _GroundSums.join(grounds, runs) if len(grounds) == len(parts) else None
     tiles = None
     if all(part.tiles is not None for part in parts):
         tiles = _ImpactTiles.join([part.tiles for part in parts if part.tiles is not None])
