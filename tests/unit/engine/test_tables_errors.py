@@ -109,8 +109,8 @@ def test_compute_risk_valid_input_still_runs(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("ground", ["shelter", "terrain"])
 def test_the_ground_step_refuses_non_finite_tables_alike(tmp_path: Path, ground: str) -> None:
-    """With a shelter raster the run builds only the ground step's tables (not the compact ones),
-    with terrain both: either way the same error names the descent inputs, not a raster."""
+    """With a ground step the run builds its tables, not the compact ones (with terrain it checks
+    the terrain's reach first): either way the same error names the descent inputs, not a raster."""
     from riskroute.engine import NonFiniteTablesError
     from riskroute.harm import FixedCriticalArea, FixedFatality, HarmModel
 
