@@ -3,11 +3,11 @@ one process on the chunks the engine passes it (docs/model.md §12.1, docs/bench
 29").
 
 It runs ``configs/jacksboro_terrain.yaml`` once through ``run_config`` with the kernel's
-arguments recorded, loads ``riskroute/engine/_ground_kernels.py`` (and ``_terrain_kernels.py``
-where the revision has it) of ``--base`` from git into a temporary package (compiled there, its
-numba cache in the temporary folder), then times both kernels chunk by chunk, alternating, best of
-``--repeats``, and prints their ratio, the largest differences of the fall heights, distances,
-fall times and harm, and whether the lost-draw counts agree.
+arguments recorded, loads ``riskroute/engine/_ground_kernels.py`` (and ``_terrain_kernels.py``,
+``_terrain_lookup.py`` where the revision has them) of ``--base`` from git into a temporary
+package (compiled there, its numba cache in the temporary folder), then times both kernels chunk
+by chunk, alternating, best of ``--repeats``, and prints their ratio, the largest differences of
+the fall heights, distances, fall times and harm, and whether the lost-draw counts agree.
 
 The kernel of this checkout writes into arrays made once per chunk (as the engine's chunks write
 into the ground step's kept arrays); a revision before 49c0b06 makes its outputs at every call.
@@ -40,7 +40,7 @@ from riskroute.pipeline import run_config
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "configs" / "jacksboro_terrain.yaml"
-FILES = ("_ground_kernels.py", "_terrain_kernels.py")
+FILES = ("_ground_kernels.py", "_terrain_kernels.py", "_terrain_lookup.py")
 #: the kernel's inputs (since 49c0b06 four output arrays follow them)
 N_INPUTS = 32
 
@@ -82,7 +82,8 @@ def base_kernel(revision: str | None, folder: Path, package_name: str = "base_ke
             if shown.returncode != 0:
                 continue
             text = shown.stdout
-        text = text.replace("riskroute.engine._terrain_kernels", "._terrain_kernels")
+        for module in ("_terrain_kernels", "_terrain_lookup"):
+            text = text.replace(f"riskroute.engine.{module}", f".{module}")
         (package / name).write_text(text, encoding="utf-8")
     if str(folder) not in sys.path:
         sys.path.insert(0, str(folder))

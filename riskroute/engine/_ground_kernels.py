@@ -27,13 +27,17 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from riskroute.engine._terrain_kernels import _blend, _locate, _locate_near, terrain_falls
+from riskroute.engine._terrain_kernels import terrain_falls
+from riskroute.engine._terrain_lookup import _blend, _locate, _locate_near
 
 #: The first 16 hex digits of the SHA-256 of each compiled module whose kernels this file's call.
 #: numba renews a cached function only when its own file changes, and the cache holds the code
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
-NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_kernels.py": "b905ab77523a7d82"}
+NUMBA_CACHE_DEPENDS = {
+    "riskroute/engine/_terrain_kernels.py": "f5280a8bc6ded89b",
+    "riskroute/engine/_terrain_lookup.py": "4ed9fe533e232314",
+}
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -9,8 +9,10 @@ a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:fu
 * **the bracket**, the node interval whose upper node is the first with ``g ≤ 0``: where the
   terrain's slope bound proves g strictly decreasing over every node the fall can reach (the
   bound times the largest move of any draw's impact point from node to node below the nodes'
-  spacing), the root is unique and :func:`_node_search` finds its interval by regula falsi on
-  the nodes from the previous draw's interval (two or three table-and-terrain look-ups);
+  spacing), the root is unique: :func:`_walk_segments` tries the closed form below on the
+  previous draw's interval and its neighbours (no terrain look-up at the nodes), and where that
+  fails :func:`_node_search` finds the interval by regula falsi on the nodes from the previous
+  draw's interval (two or three table-and-terrain look-ups);
   otherwise :func:`_march` marches over the nodes from the lower bound ``z − T_max``, passing the
   nodes where the bound keeps g positive;
 * **the root**: the smallest root of the quadratic of each DEM cell the segment crosses, in order
@@ -33,123 +35,59 @@ import math
 import numpy as np
 from numba import njit
 
+from riskroute.engine._terrain_lookup import (
+    _gap_at,
+    _gap_called,
+    _interval_in,
+    _locate,
+    _pixel_at,
+    _terrain,
+)
+
+#: The first 16 hex digits of the SHA-256 of the compiled module whose kernels this file's call
+#: (inlined into them, or called): editing it must change this line too, which renews this
+#: file's numba cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
+NUMBA_CACHE_DEPENDS = {"riskroute/engine/_terrain_lookup.py": "4ed9fe533e232314"}
+
 
 @njit(cache=True, nogil=True, inline="always")
-def _interval_in(heights, value, lo, hi):
-    """Node interval l in [lo, hi − 1] with ``heights[l] ≤ value < heights[l + 1]`` (clamped)."""
-    if value <= heights[lo]:
-        return lo
-    if value >= heights[hi]:
-        return hi - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if heights[mid] <= value:
-            lo = mid
+def _walk_segments(
+    heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start, w_start, top,
+    guess,
+):  # fmt: skip
+    """Root of a g proven strictly decreasing (:func:`solve_fall`'s ``monotone``) by the closed
+    form on the segment of node interval ``guess`` first, then on its neighbours in the
+    direction the segment says, without the nodes' own look-ups: the root is unique, so the
+    first segment holding it inside is the bracket the node search finds.
+
+    Returns ``(l, s, T, found)``: the interval, the root's place s in it, the terrain there;
+    ``found`` False after three segments, or where a segment meets nodata or the window's edge
+    (the node search decides those).
+    """
+    width = int(geo[6])
+    height = int(geo[7])
+    c = min(max(guess, l_start), top - 1)
+    for _segment in range(3):
+        ca, ra = _pixel_at(distance, fall_time, a0, a1, w, c, j, ce, cn, we, wn, geo)
+        cb, rb = _pixel_at(distance, fall_time, a0, a1, w, c + 1, j, ce, cn, we, wn, geo)
+        s0 = w_start if c == l_start else 0.0
+        h_l = heights[c]
+        s, ter, status = segment_root(
+            dem, width, height, ca, ra, cb, rb, z, h_l, heights[c + 1] - h_l, s0
+        )
+        if status == 0 and s > s0:  # g > 0 at the segment's start, its root inside
+            return c, s, ter, True
+        if status == 0:  # g ≤ 0 at the start: the root is below
+            if c == l_start:
+                break
+            c -= 1
+        elif status == 3:  # g > 0 along the whole segment: the root is above
+            if c + 1 >= top:
+                break
+            c += 1
         else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _locate(nodes, value):
-    """Lower index and upper weight of ``value`` on ascending ``nodes`` (clamped): the interval
-    of :func:`_interval_in` over all nodes, the weight clamped to [0, 1] (NaN stays NaN)."""
-    n = nodes.shape[0]
-    if n == 1:
-        return 0, 0.0
-    lo = _interval_in(nodes, value, 0, n - 1)
-    w = (value - nodes[lo]) / (nodes[lo + 1] - nodes[lo])
-    if w < 0.0:
-        w = 0.0
-    elif w > 1.0:
-        w = 1.0
-    return lo, w
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _locate_near(nodes, value, hint):
-    """:func:`_locate` that first tries the interval ``hint`` (the same result, no search when
-    ``value`` is in it)."""
-    n = nodes.shape[0]
-    if (
-        n > 1
-        and hint >= 0
-        and hint < n - 1
-        and value > nodes[0]
-        and value < nodes[n - 1]
-        and nodes[hint] <= value
-        and value < nodes[hint + 1]
-    ):
-        return hint, (value - nodes[hint]) / (nodes[hint + 1] - nodes[hint])
-    return _locate(nodes, value)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _blend(table, k0, k1, wk, l0, wl, j):
-    """Table value of draw j at the located height (l0, wl), blended over speed rows k0, k1."""
-    l1 = l0 if wl == 0.0 else l0 + 1
-    a = np.float64(table[k0, l0, j])
-    b = np.float64(table[k0, l1, j])
-    c = np.float64(table[k1, l0, j])
-    d = np.float64(table[k1, l1, j])
-    return (1.0 - wk) * (1.0 - wl) * a + (1.0 - wk) * wl * b + wk * (1.0 - wl) * c + wk * wl * d
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _at_node(table, k0, k1, wk, node, j):
-    """Table value of draw j at height node l, blended over speed rows k0, k1 (the bits of
-    :func:`_blend` at weight 0)."""
-    return (1.0 - wk) * np.float64(table[k0, node, j]) + wk * np.float64(table[k1, node, j])
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _terrain(dem, width, height, col, row):
-    """Bilinear terrain elevation at fractional pixel (col, row) of the window; NaN off it or
-    next to nodata. Cell values are at cell centres (col + 0.5, row + 0.5)."""
-    if not (col >= 0.0 and row >= 0.0 and col < width and row < height):
-        return math.nan
-    x = col - 0.5
-    y = row - 0.5
-    if width == 1:
-        x = 0.0
-    if height == 1:
-        y = 0.0
-    x = min(max(x, 0.0), width - 1.0)
-    y = min(max(y, 0.0), height - 1.0)
-    i0 = min(int(x), max(width - 2, 0))
-    r0 = min(int(y), max(height - 2, 0))
-    i1 = min(i0 + 1, width - 1)
-    r1 = min(r0 + 1, height - 1)
-    u = x - i0
-    v = y - r0
-    z00 = dem[r0 * width + i0]
-    z01 = dem[r0 * width + i1]
-    z10 = dem[r1 * width + i0]
-    z11 = dem[r1 * width + i1]
-    if u == 0.0 and v == 0.0:
-        return z00
-    return (1.0 - v) * ((1.0 - u) * z00 + u * z01) + v * ((1.0 - u) * z10 + u * z11)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _gap_at(distance, fall_time, a0, a1, w, l0, wl, j, ce, cn, we, wn, z, h, dem, geo):
-    """``g(H) = z − H − T(p(H))`` of draw j at the located height ``h`` (NaN off the DEM) and
-    the impact point's pixel (col, row)."""
-    if wl == 0.0:
-        dd = _at_node(distance, a0, a1, w, l0, j)
-        tt = _at_node(fall_time, a0, a1, w, l0, j)
-    else:
-        dd = _blend(distance, a0, a1, w, l0, wl, j)
-        tt = _blend(fall_time, a0, a1, w, l0, wl, j)
-    e = dd * ce + we * tt
-    nn = dd * cn + wn * tt
-    col = geo[0] + geo[2] * e + geo[3] * nn
-    row = geo[1] + geo[4] * e + geo[5] * nn
-    return z - h - _terrain(dem, int(geo[6]), int(geo[7]), col, row), col, row
-
-
-#: :func:`_gap_at` as a call, for the march (the rarer path: compiled once, not inlined thrice)
-_gap_called = njit(cache=True, nogil=True)(getattr(_gap_at, "py_func", _gap_at))
+            break
+    return c, 0.0, math.nan, False
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -472,6 +410,14 @@ def solve_fall(
     g_l = c_l = r_l = g_u = c_u = r_u = 0.0
     if monotone:
         top = min(skip_top, heights.shape[0] - 1)
+        lb, s, ter, found = _walk_segments(
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start,
+            w_start, top, guess,
+        )  # fmt: skip
+        if found and ter == ter:
+            if z - ter > 0.0:
+                return z - ter, True, lb, slope
+            return heights[lb] + s * (heights[lb + 1] - heights[lb]), True, lb, slope
         lb, g_l, c_l, r_l, g_u, c_u, r_u, status = _node_search(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start, top,
             guess, slope,

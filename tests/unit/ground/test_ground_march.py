@@ -11,7 +11,7 @@ from riskroute.aircraft import get_preset
 from riskroute.distributions import Normal
 from riskroute.engine import DescentSetup
 from riskroute.engine import ground as ground_module
-from riskroute.engine._terrain_kernels import _terrain
+from riskroute.engine._terrain_lookup import _terrain
 from riskroute.engine.draws import draw_common_numbers
 from riskroute.engine.ground import GroundStep, _local_slopes
 from riskroute.engine.tables import plan_nodes
