@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import re
 from collections.abc import Collection
-from xml.sax.saxutils import escape as _sax_escape
 
 __all__ = ["file_word", "folder_name", "printable", "xml_escape", "xml_text"]
 
@@ -45,7 +44,9 @@ def xml_text(text: str) -> str:
 
 def xml_escape(text: str) -> str:
     """:func:`xml_text`, then ``&``, ``<`` and ``>`` escaped: safe between XML tags."""
-    return _sax_escape(xml_text(text))
+    # xml.sax.saxutils.escape's replacements, in its order (importing it imports urllib.request,
+    # http.client and email: 45 ms of every run's start-up, docs/benchmarks.md)
+    return xml_text(text).replace("&", "&amp;").replace(">", "&gt;").replace("<", "&lt;")
 
 
 def file_word(value: object, known: Collection[str], shown: str = "{!r}") -> str:
