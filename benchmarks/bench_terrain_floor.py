@@ -37,9 +37,9 @@ from bench_terrain_kernel import N_INPUTS, recorded_chunks
 from numba import njit, prange
 
 from riskroute.config import load_config
-from riskroute.engine._ground_kernels import _shelter_harm, ground_rows
+from riskroute.engine._ground_kernels import draw_rows, ground_rows, sample_geo
 from riskroute.engine._terrain_kernels import segment_root
-from riskroute.engine._terrain_lookup import _blend, _gap_at, _locate, _pixel_at
+from riskroute.engine._terrain_lookup import _gap_at, _locate, _pixel_at
 
 
 @njit(parallel=True, nogil=True)
@@ -53,7 +53,6 @@ def floor_rows(
     its node interval (or, ``one_look_up``, g once at it), then the same per-draw tail."""
     n = k0.shape[0]
     n_draws = wind_east.shape[0]
-    with_shelter = shelter.shape[0] > 0
     for i in prange(n):
         a0 = k0[i]
         a1 = k1[i]
@@ -62,15 +61,7 @@ def floor_rows(
         cn = course_north[i]
         fw = wind_factor[i]
         z = elevation[i]
-        geo = np.empty(8)
-        geo[0] = dem_col[i]
-        geo[1] = dem_row[i]
-        geo[2] = dem_jac[i, 0, 0]
-        geo[3] = dem_jac[i, 0, 1]
-        geo[4] = dem_jac[i, 1, 0]
-        geo[5] = dem_jac[i, 1, 1]
-        geo[6] = dem_width
-        geo[7] = dem_height
+        geo = sample_geo(dem_col, dem_row, dem_jac, dem_width, dem_height, i)
         l_start, w_start = _locate(heights, max(0.0, z - dem_max[i]))
         for j in range(n_draws):
             we = fw * wind_east[j]
@@ -94,15 +85,11 @@ def floor_rows(
                 fall = z - ter if z - ter > 0.0 else h_l + s * dh
             out_fall[i, j] = fall
             lf, wf = _locate(heights, fall)
-            out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
-            out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
-            if with_shelter:
-                _shelter_harm(
-                    out_d, out_t, out_h, i, j, we, wn, ce, cn, harm, shelter_nodes, a0, a1, w,
-                    lf, wf, shelter, sh_width, sh_height, sh_col[i], sh_row[i], sh_jac,
-                )  # fmt: skip
-            else:
-                out_h[i, j] = _blend(harm[0], a0, a1, w, lf, wf, j)
+            draw_rows(
+                out_d, out_t, out_h, i, j, we, wn, ce, cn, distance, fall_time, harm,
+                shelter_nodes, a0, a1, w, lf, wf, shelter, sh_width, sh_height, sh_col[i],
+                sh_row[i], sh_jac,
+            )  # fmt: skip
     return out_fall
 
 

@@ -89,6 +89,41 @@ def _shelter_harm(
     return 0
 
 
+@njit(cache=True, nogil=True, inline="always")
+def draw_rows(
+    out_d, out_t, out_h, i, j, we, wn, ce, cn, distance, fall_time, harm, shelter_nodes, a0, a1, w,
+    lf, wf, shelter, sh_width, sh_height, col0, row0, sh_jac,
+):  # fmt: skip
+    """Write draw j of sample i at its located height of fall (lf, wf): the impact distance, the
+    fall time and A_c·P_F (at the shelter of its impact cell with a shelter raster, else at the
+    one shelter node). Return 1 for a draw without a shelter value, else 0."""
+    out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
+    out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
+    if shelter.shape[0] > 0:
+        return _shelter_harm(
+            out_d, out_t, out_h, i, j, we, wn, ce, cn, harm, shelter_nodes, a0, a1, w, lf, wf,
+            shelter, sh_width, sh_height, col0, row0, sh_jac,
+        )  # fmt: skip
+    out_h[i, j] = _blend(harm[0], a0, a1, w, lf, wf, j)
+    return 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def sample_geo(dem_col, dem_row, dem_jac, dem_width, dem_height, i):
+    """Sample i's terrain frame for the terrain kernels: its fractional column and row in the
+    window, its pixel-per-metre Jacobian (4 values) and the window's width and height."""
+    geo = np.empty(8)
+    geo[0] = dem_col[i]
+    geo[1] = dem_row[i]
+    geo[2] = dem_jac[i, 0, 0]
+    geo[3] = dem_jac[i, 0, 1]
+    geo[4] = dem_jac[i, 1, 0]
+    geo[5] = dem_jac[i, 1, 1]
+    geo[6] = dem_width
+    geo[7] = dem_height
+    return geo
+
+
 @njit(cache=True, nogil=True)
 def empty_rows(n, m):
     """An uninitialised (n, m) float64 array from numba's allocator (numpy's asks the kernel
@@ -182,15 +217,7 @@ def ground_rows(
             s_lost[i] = s_lost_here
             continue
         nodes = np.full(n_draws, -1, dtype=np.int64)
-        geo = np.empty(8)
-        geo[0] = dem_col[i]
-        geo[1] = dem_row[i]
-        geo[2] = dem_jac[i, 0, 0]
-        geo[3] = dem_jac[i, 0, 1]
-        geo[4] = dem_jac[i, 1, 0]
-        geo[5] = dem_jac[i, 1, 1]
-        geo[6] = dem_width
-        geo[7] = dem_height
+        geo = sample_geo(dem_col, dem_row, dem_jac, dem_width, dem_height, i)
         lost_here = terrain_falls(
             heights, distance, fall_time, a0, a1, w, ce, cn, fw, wind_east, wind_north,
             elevation[i], agl[i], dem, geo, dem_max[i], dem_slope[i], skip_top[i], node_step,
@@ -198,16 +225,11 @@ def ground_rows(
         )  # fmt: skip
         for j in range(n_draws):
             lf, wf = _locate_near(heights, out_fall[i, j], nodes[j])
-            out_d[i, j] = _blend(distance, a0, a1, w, lf, wf, j)
-            out_t[i, j] = _blend(fall_time, a0, a1, w, lf, wf, j)
-            if with_shelter:
-                s_lost_here += _shelter_harm(
-                    out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,
-                    harm, shelter_nodes, a0, a1, w, lf, wf, shelter, sh_width, sh_height,
-                    sh_col[i], sh_row[i], sh_jac,
-                )  # fmt: skip
-            else:
-                out_h[i, j] = _blend(harm[0], a0, a1, w, lf, wf, j)
+            s_lost_here += draw_rows(
+                out_d, out_t, out_h, i, j, fw * wind_east[j], fw * wind_north[j], ce, cn,
+                distance, fall_time, harm, shelter_nodes, a0, a1, w, lf, wf, shelter, sh_width,
+                sh_height, sh_col[i], sh_row[i], sh_jac,
+            )  # fmt: skip
         t_lost[i] = lost_here
         s_lost[i] = s_lost_here
     return out_d, out_t, out_h, out_fall, t_lost, s_lost
