@@ -55,8 +55,8 @@ def _walk_segments(
     heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start, w_start, top,
     guess,
 ):  # fmt: skip
-    """Root of a g proven strictly decreasing (:func:`solve_fall`'s ``monotone``) by the closed
-    form on the segment of node interval ``guess`` first, then on its neighbours in the
+    """Root of a g proven strictly decreasing (:func:`solve_fall`'s ``proven`` nodes) by the
+    closed form on the segment of node interval ``guess`` first, then on its neighbours in the
     direction the segment says, without the nodes' own look-ups: the root is unique, so the
     first segment holding it inside is the bracket the node search finds.
 
@@ -289,26 +289,35 @@ def _node_search(
 @njit(cache=True, nogil=True)
 def _march(
     heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g_lo, known, c_lo, r_lo, base,
-    dem, geo, cum, can_skip, skip_top,
+    dem, geo, cum, can_skip, skip_top, stop,
 ):  # fmt: skip
-    """First node with g ≤ 0 above ``base`` (g = ``g_lo`` > 0 at a height in node interval
-    ``base``; ``known``: at node ``base`` itself, its pixel ``c_lo``, ``r_lo``), marching over the
-    nodes; with ``can_skip`` the nodes where
+    """First node with g ≤ 0 above ``base`` up to node ``stop`` (g = ``g_lo`` > 0 at a height in
+    node interval ``base``; ``known``: at node ``base`` itself, its pixel ``c_lo``, ``r_lo``),
+    marching over the nodes; with ``can_skip`` the nodes where
     ``g_lo − (cum[m] − cum[base]) > 10⁻³`` m keeps g positive (valid up to ``skip_top``) are
     passed without evaluating them, and the node before the first ``g ≤ 0`` is evaluated, so the
-    node found is that of the march over every node.
+    node found is that of the march over every node. No node above ``stop`` is passed or
+    evaluated (``stop`` ≥ the node count: no such limit).
 
     Returns ``(node, g_node, col, row, lower_known, g_lower, col_lower, row_lower, status)``:
     the lower values are node − 1's where it was evaluated; status 0 found, 1 nodata, 2 no node
-    meets the terrain.
+    meets the terrain, 4 g > 0 at every node up to ``stop`` (evaluated at ``stop``: the lower
+    values).
     """
     n_heights = heights.shape[0]
     margin = 1e-3
     node = base + 1
     while node < n_heights:
+        if node > stop:
+            return node, 0.0, 0.0, 0.0, True, g_lo, c_lo, r_lo, 4
         if can_skip:
             m = node
-            while m < n_heights and m <= skip_top and g_lo - (cum[m] - cum[base]) > margin:
+            while (
+                m < n_heights
+                and m <= skip_top
+                and m < stop
+                and g_lo - (cum[m] - cum[base]) > margin
+            ):
                 m += 1
             if m >= n_heights:
                 break
@@ -353,14 +362,16 @@ def _march(
 @njit(cache=True, nogil=True)
 def _march_bracket(
     heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
-    can_skip, skip_top,
+    can_skip, skip_top, stop,
 ):  # fmt: skip
-    """Bracket of the first root by :func:`_march` from the lower bound ``h_start``.
+    """Bracket of the first root by :func:`_march` from the lower bound ``h_start``, up to node
+    ``stop``.
 
     Returns ``(l, s0, g_l, col_l, row_l, g_l1, col_l1, row_l1, status)``: the node interval l,
     the bracket's start in it (the lower bound's weight where the bracket starts there, else 0),
     g and the pixel at nodes l and l + 1; status 0 found, 1 lost (nodata, off the window, or no
-    node meets the terrain), 3 the root is ``h_start`` itself (g there in ``g_l``).
+    node meets the terrain), 3 the root is ``h_start`` itself (g there in ``g_l``), 4 g > 0 at
+    every node up to ``stop``.
     """
     l_start, wl = _locate(heights, h_start)
     g0, c0, r0 = _gap_called(
@@ -372,9 +383,11 @@ def _march_bracket(
         return l_start, 0.0, g0, c0, r0, g0, c0, r0, 3
     node, g_u, c_u, r_u, known, g_l, c_l, r_l, status = _march(
         heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, g0, wl == 0.0, c0, r0,
-        l_start, dem, geo, cum, can_skip, skip_top,
+        l_start, dem, geo, cum, can_skip, skip_top, stop,
     )  # fmt: skip
     lb = node - 1
+    if status == 4:
+        return lb, 0.0, g_l, c_l, r_l, g_u, c_u, r_u, 4
     if status != 0:
         return lb, 0.0, g_l, c_l, r_l, g_u, c_u, r_u, 1
     s0 = wl if lb == l_start else 0.0
@@ -390,15 +403,17 @@ def _march_bracket(
 @njit(cache=True, nogil=True, inline="always")
 def solve_fall(
     heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, l_start, w_start, dem,
-    geo, cum, can_skip, skip_top, monotone, guess, slope, tol,
+    geo, cum, can_skip, skip_top, proven, guess, slope, tol,
 ):  # fmt: skip
     """Height of fall of draw j (docs/model.md §12.1), as the module docstring says.
 
     ``h_start`` is the lower bound ``max(0, z − T_max)`` (node interval ``l_start``, weight
     ``w_start``: the closed form starts there in that interval, as the march's does); ``cum``,
-    ``can_skip`` and ``skip_top`` the march's slope bound (:func:`_march`); ``monotone``: g is
-    proven strictly decreasing over the nodes ``l_start`` … ``skip_top`` (then
-    :func:`_node_search` from the node ``guess`` with ``slope`` ≈ dg/dH); ``tol`` [m] the
+    ``can_skip`` and ``skip_top`` the march's slope bound (:func:`_march`); ``proven``: the
+    lowest node from which g is proven strictly decreasing up to ``skip_top`` (−1: none; from
+    ``l_start``, the whole reach: the segment walk and :func:`_node_search` from the node
+    ``guess`` with ``slope`` ≈ dg/dH; from a higher node, the march up to it first, and the walk
+    and search above it where the march meets no root); ``tol`` [m] the
     bisection's tolerance where the closed form does not apply. Returns ``(fall, found, l,
     slope)``: the fall height [m], whether the fall met the terrain inside the window without
     nodata, and the bracket's node interval and secant dg/dH (the next draw's ``guess`` and
@@ -408,22 +423,36 @@ def solve_fall(
     status = 2
     lb = l_start
     g_l = c_l = r_l = g_u = c_u = r_u = 0.0
-    if monotone:
+    if proven > l_start:
+        # g may turn below node ``proven``: the march up to it (the march's nodes and bits);
+        # above it, where the march met no root, the root is the only one
+        lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
+            can_skip, skip_top, proven,
+        )  # fmt: skip
+        if status == 1:
+            return 0.0, False, guess, slope
+        if status == 3:
+            ter = z - h_start - g_l
+            return (z - ter if z - ter > 0.0 else h_start), True, lb, slope
+    if proven == l_start or (proven > l_start and status == 4):
         top = min(skip_top, heights.shape[0] - 1)
+        lo = max(proven, l_start)
         lb, s, ter, found = _walk_segments(
-            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start,
-            w_start, top, guess,
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, lo,
+            w_start if lo == l_start else 0.0, top, guess,
         )  # fmt: skip
         if found and ter == ter:
             if z - ter > 0.0:
                 return z - ter, True, lb, slope
             return heights[lb] + s * (heights[lb + 1] - heights[lb]), True, lb, slope
         lb, g_l, c_l, r_l, g_u, c_u, r_u, status = _node_search(
-            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, l_start, top,
+            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, lo, top,
             guess, slope,
         )  # fmt: skip
         if status == 1:
             return 0.0, False, guess, slope
+        s0 = 0.0
         if status == 0 and lb == l_start:
             s0 = w_start  # g > 0 below h_start: the march's start, the same bits
     if status == 2:
@@ -432,7 +461,7 @@ def solve_fall(
         # footprint's minimum): the march from h_start
         lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
-            can_skip, skip_top,
+            can_skip, skip_top, heights.shape[0],
         )  # fmt: skip
         if status == 1:
             return 0.0, False, guess, slope
@@ -478,7 +507,7 @@ def terrain_falls(
     l_start, w_start = _locate(heights, h_start)
     cum = np.zeros(n_heights)
     can_skip = slope_bound < math.inf
-    monotone = can_skip and min(skip_top, n_heights - 1) > l_start
+    proven = l_start  # the lowest node from which g is proven strictly decreasing to skip_top
     if can_skip:
         # g falls by at most cum[m] − cum[l] from node l to m, and strictly from node to node
         # where the terrain's rise along the fall is bounded below the nodes' spacing
@@ -488,7 +517,9 @@ def terrain_falls(
             spacing = heights[node + 1] - heights[node]
             cum[node + 1] = cum[node] + spacing + scale * step
             if l_start <= node < skip_top and not scale * step < spacing:
-                monotone = False
+                proven = node + 1
+    if not can_skip or proven >= min(skip_top, n_heights - 1):
+        proven = -1  # no node interval proven: the march
     guess = _locate(heights, agl)[0]
     slope = -1.0
     lost = 0
@@ -496,7 +527,7 @@ def terrain_falls(
         fall, found, guess, slope = solve_fall(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, fw * wind_east[j],
             fw * wind_north[j], z, h_start, l_start, w_start, dem, geo, cum, can_skip, skip_top,
-            monotone, guess, slope, tol,
+            proven, guess, slope, tol,
         )  # fmt: skip
         if found:
             falls[j] = fall
