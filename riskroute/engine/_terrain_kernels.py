@@ -12,9 +12,10 @@ a segment within one DEM cell the bilinear T is a quadratic in H. The solve (:fu
   spacing), the root is unique: :func:`_walk_segments` tries the closed form below on the
   previous draw's interval and its neighbours (no terrain look-up at the nodes), and where that
   fails :func:`_node_search` finds the interval by regula falsi on the nodes from the previous
-  draw's interval (two or three table-and-terrain look-ups);
-  otherwise :func:`_march` marches over the nodes from the lower bound ``z − T_max``, passing the
-  nodes where the bound keeps g positive;
+  draw's interval (two or three table-and-terrain look-ups); where the bound proves it only
+  above some node, :func:`_march` up to that node first and the same above it where the march
+  met no root; otherwise :func:`_march` marches over the nodes from the lower bound
+  ``z − T_max``, passing the nodes where the bound keeps g positive;
 * **the root**: the smallest root of the quadratic of each DEM cell the segment crosses, in order
   along it (:func:`segment_root`, the numerically stable formula): no iteration and no further
   table read; a segment that reaches the window's outer half-cells (where :func:`_terrain`
