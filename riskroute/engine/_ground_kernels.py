@@ -35,7 +35,7 @@ from riskroute.engine._terrain_lookup import _blend, _locate, _locate_near
 #: of every kernel it calls: editing one of these files must change this line too, which renews
 #: the cache (tests/unit/engine/test_numba_cache_dependencies.py fails until it does).
 NUMBA_CACHE_DEPENDS = {
-    "riskroute/engine/_terrain_kernels.py": "0a9238e56299ac8c",
+    "riskroute/engine/_terrain_kernels.py": "0cf0f6a66d49c34d",
     "riskroute/engine/_terrain_lookup.py": "4ed9fe533e232314",
 }
 

@@ -402,6 +402,14 @@ def _march_bracket(
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _fall_at_root(z, ter, h_l, dh, s):
+    """The fall height at the root, at place s of node interval [h_l, h_l + dh]: ``z − T`` with
+    T the terrain there (exact on flat ground), the root's own height where that is not
+    positive."""
+    return z - ter if z - ter > 0.0 else h_l + s * dh
+
+
+@njit(cache=True, nogil=True, inline="always")
 def solve_fall(
     heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, l_start, w_start, dem,
     geo, cum, can_skip, skip_top, proven, guess, slope, tol,
@@ -421,54 +429,45 @@ def solve_fall(
     ``slope``).
     """
     s0 = 0.0
-    status = 2
     lb = l_start
     g_l = c_l = r_l = g_u = c_u = r_u = 0.0
-    if proven > l_start:
-        # g may turn below node ``proven``: the march up to it (the march's nodes and bits);
-        # above it, where the march met no root, the root is the only one
+    status = 4  # the walk and the search decide: g proven decreasing from l_start
+    if proven != l_start:
+        # no proof (−1): the march over every node from h_start; the bound proven only above
+        # node ``proven``: the march up to it, where g may turn (status 4: it met no root)
         lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
-            can_skip, skip_top, proven,
+            can_skip, skip_top, proven if proven > l_start else heights.shape[0],
         )  # fmt: skip
-        if status == 1:
-            return 0.0, False, guess, slope
-        if status == 3:
-            ter = z - h_start - g_l
-            return (z - ter if z - ter > 0.0 else h_start), True, lb, slope
-    if proven == l_start or (proven > l_start and status == 4):
+    if status == 4:  # above node lo the root is the only one
         top = min(skip_top, heights.shape[0] - 1)
         lo = max(proven, l_start)
         lb, s, ter, found = _walk_segments(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, lo,
             w_start if lo == l_start else 0.0, top, guess,
         )  # fmt: skip
-        if found and ter == ter:
-            if z - ter > 0.0:
-                return z - ter, True, lb, slope
-            return heights[lb] + s * (heights[lb + 1] - heights[lb]), True, lb, slope
+        if found:
+            fall = _fall_at_root(z, ter, heights[lb], heights[lb + 1] - heights[lb], s)
+            return fall, True, lb, slope
         lb, g_l, c_l, r_l, g_u, c_u, r_u, status = _node_search(
             heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, dem, geo, lo, top,
             guess, slope,
         )  # fmt: skip
-        if status == 1:
-            return 0.0, False, guess, slope
-        s0 = 0.0
-        if status == 0 and lb == l_start:
-            s0 = w_start  # g > 0 below h_start: the march's start, the same bits
-    if status == 2:
-        # no proof, or g > 0 still at the bound's top node (the root at h_start itself, where
-        # the nodes' rounding puts the top node just below it, or the terrain lower than the
-        # footprint's minimum): the march from h_start
-        lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
-            heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo, cum,
-            can_skip, skip_top, heights.shape[0],
-        )  # fmt: skip
-        if status == 1:
-            return 0.0, False, guess, slope
-        if status == 3:  # the fall meets the terrain at the lower bound itself
-            ter = z - h_start - g_l
-            return (z - ter if z - ter > 0.0 else h_start), True, lb, slope
+        # g > 0 below h_start: the march's start, the same bits
+        s0 = w_start if status == 0 and lb == l_start else 0.0
+        if status == 2:
+            # g > 0 still at the bound's top node (the root at h_start itself, where the nodes'
+            # rounding puts the top node just below it, or the terrain lower than the
+            # footprint's minimum): the march from h_start over every node
+            lb, s0, g_l, c_l, r_l, g_u, c_u, r_u, status = _march_bracket(
+                heights, distance, fall_time, a0, a1, w, j, ce, cn, we, wn, z, h_start, dem, geo,
+                cum, can_skip, skip_top, heights.shape[0],
+            )  # fmt: skip
+    if status == 1:  # nodata or off the window
+        return 0.0, False, guess, slope
+    if status == 3:  # the fall meets the terrain at the lower bound itself
+        ter = z - h_start - g_l
+        return (z - ter if z - ter > 0.0 else h_start), True, lb, slope
     h_l = heights[lb]
     dh = heights[lb + 1] - h_l
     width = int(geo[6])
@@ -483,9 +482,7 @@ def solve_fall(
     secant = (g_u - g_l) / dh
     if not secant < 0.0:
         secant = slope
-    if z - ter > 0.0:
-        return z - ter, True, lb, secant
-    return h_l + s * dh, True, lb, secant
+    return _fall_at_root(z, ter, h_l, dh, s), True, lb, secant
 
 
 @njit(cache=True, nogil=True)
