@@ -44,8 +44,9 @@ def xml_text(text: str) -> str:
 
 def xml_escape(text: str) -> str:
     """:func:`xml_text`, then ``&``, ``<`` and ``>`` escaped: safe between XML tags."""
-    # xml.sax.saxutils.escape's replacements, in its order (importing it imports urllib.request,
-    # http.client and email: 45 ms of every run's start-up, docs/benchmarks.md)
+    # xml.sax.saxutils.escape's replacements, in its order: importing it imports urllib.request,
+    # http.client and email (≈ 45 ms), which a command without pyproj does not need
+    # (docs/benchmarks.md, "the segment walk and the terrain solve's floor")
     return xml_text(text).replace("&", "&amp;").replace(">", "&gt;").replace("<", "&lt;")
 
 

@@ -109,6 +109,32 @@ class _ChunkSums:
         """The impact-probability grid of these sums (None without one)."""
         return self.tiles.result() if self.tiles is not None else None
 
+    @classmethod
+    def join(cls, parts: list[_ChunkSums], runs: list[tuple[int, int]]) -> _ChunkSums:
+        """One pass's sums from the passes of consecutive runs of samples, each of which filled
+        only its own samples (part k the samples ``runs[k]``): the bits of one pass over those
+        runs as its ranges, because every sum starts from zero and adds its chunks in route
+        order (the per-draw totals, the impact tiles' cells, the mean harm's sum:
+        ``(c1 + c2) + c3`` either way)."""
+        if len(parts) == 1:
+            return parts[0]
+        first = parts[0]
+        f_mean = first.f_mean.copy()
+        outside = first.outside.copy()
+        nodata = first.nodata.copy()
+        draw_totals = np.zeros_like(first.draw_totals)
+        for part, (a, b) in zip(parts, runs, strict=True):
+            f_mean[a:b] = part.f_mean[a:b]
+            outside[a:b] = part.outside[a:b]
+            nodata[a:b] = part.nodata[a:b]
+            draw_totals += part.draw_totals
+        grounds = [part.ground for part in parts if part.ground is not None]
+        ground = _GroundSums.join(grounds, runs) if len(grounds) == len(parts) else None
+        tiles = None
+        if all(part.tiles is not None for part in parts):
+            tiles = _ImpactTiles.join([part.tiles for part in parts if part.tiles is not None])
+        return cls(f_mean, outside, nodata, draw_totals, tiles, ground)
+
 
 @dataclass
 class _GroundSums:

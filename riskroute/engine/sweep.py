@@ -10,12 +10,10 @@ import numpy as np
 from riskroute.engine.chunks import (
     _check_lost_impacts,
     _ChunkSums,
-    _GroundSums,
     _RouteLoop,
     _run_passes,
 )
 from riskroute.engine.ground import GroundStep
-from riskroute.engine.impact_density import _ImpactTiles
 from riskroute.population.times import (
     PopulationTimes,
     hour_sweep_rows,
@@ -35,33 +33,8 @@ class _Sweep:
 
     def hour_pass(self, index: np.ndarray) -> _ChunkSums:
         """The whole route's sums for the hour whose raster of each sample is ``index``: each
-        run's pass on its raster, joined in route order (:func:`_join_runs`)."""
-        return _join_runs([self.passes[(a, int(index[a]))] for a, _ in self.runs], self.runs)
-
-
-def _join_runs(parts: list[_ChunkSums], runs: list[tuple[int, int]]) -> _ChunkSums:
-    """One pass's sums from the passes of consecutive runs of samples, each of which filled only
-    its own samples: the bits of one pass over those runs as its ranges, because every sum
-    starts from zero and adds its chunks in route order (the per-draw totals, the impact
-    tiles' cells, the mean harm's sum: ``(c1 + c2) + c3`` either way)."""
-    if len(parts) == 1:
-        return parts[0]
-    first = parts[0]
-    f_mean = first.f_mean.copy()
-    outside = first.outside.copy()
-    nodata = first.nodata.copy()
-    draw_totals = np.zeros_like(first.draw_totals)
-    for part, (a, b) in zip(parts, runs, strict=True):
-        f_mean[a:b] = part.f_mean[a:b]
-        outside[a:b] = part.outside[a:b]
-        nodata[a:b] = part.nodata[a:b]
-        draw_totals += part.draw_totals
-    grounds = [part.ground for part in parts if part.ground is not None]
-    ground = _GroundSums.join(grounds, runs) if len(grounds) == len(parts) else None
-    tiles = None
-    if all(part.tiles is not None for part in parts):
-        tiles = _ImpactTiles.join([part.tiles for part in parts if part.tiles is not None])
-    return _ChunkSums(f_mean, outside, nodata, draw_totals, tiles, ground)
+        run's pass on its raster, joined in route order (:meth:`_ChunkSums.join`)."""
+        return _ChunkSums.join([self.passes[(a, int(index[a]))] for a, _ in self.runs], self.runs)
 
 
 def _sweep_hours(
