@@ -76,6 +76,22 @@ def _cli_seconds(overrides: list[str], repeats: int) -> float:
     return best_run - best_check
 
 
+def fastest_run(overrides: list[str], repeats: int) -> tuple[float, dict[str, float]]:
+    """Best ``run_config`` wall time [s] of the config with ``overrides`` (after a warm-up run)
+    and the engine's split of that fastest run (``RiskResult.extras["timings_s"]``)."""
+    config = load_config(CONFIG, overrides=overrides)
+    runs: list = []
+
+    def run() -> None:
+        start = time.perf_counter()
+        result = run_config(config, impact_density=False).result
+        runs.append((time.perf_counter() - start, result))
+
+    best = best_of(run, repeats)
+    fastest = min(runs[1:], key=lambda r: r[0])[1]  # runs[0]: best_of's warm-up
+    return best, dict(fastest.extras.get("timings_s", {}))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--draws", type=int, default=10000)
@@ -96,17 +112,7 @@ def main() -> None:
         if args.cli:
             times[name] = _cli_seconds(overrides, args.repeats)
         else:
-            config = load_config(CONFIG, overrides=overrides)
-            runs: list = []
-
-            def run(c=config, kept=runs):
-                start = time.perf_counter()
-                result = run_config(c, impact_density=False).result
-                kept.append((time.perf_counter() - start, result))
-
-            times[name] = best_of(run, args.repeats)
-            fastest = min(runs[1:], key=lambda r: r[0])[1]  # runs[0]: best_of's warm-up
-            stages = fastest.extras.get("timings_s", {})
+            times[name], stages = fastest_run(overrides, args.repeats)
         split = ""
         if not args.cli:
             split = "   engine: " + ", ".join(

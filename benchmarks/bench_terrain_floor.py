@@ -32,7 +32,7 @@ import os
 import time
 
 import numpy as np
-from bench_ground import CONFIG, TARGETS, VARIANTS
+from bench_ground import CONFIG, TARGETS, VARIANTS, fastest_run
 from bench_terrain_kernel import N_INPUTS, recorded_chunks
 from numba import njit, prange
 
@@ -105,21 +105,10 @@ def _floor_arguments(chunk: tuple, fall: np.ndarray, one_look_up: bool) -> tuple
 
 def _runs(draws: int, repeats: int) -> dict[str, tuple[float, dict]]:
     """Best ``run_config`` time of bare, flat and full and the engine split of that run."""
-    from riskroute.pipeline import run_config
-
-    out = {}
-    for name in ("bare", "flat", "full"):
-        config = load_config(CONFIG, overrides=[*VARIANTS[name], f"simulation.draws={draws}"])
-        run_config(config, impact_density=False)  # warm
-        best = (np.inf, {})
-        for _ in range(repeats):
-            start = time.perf_counter()
-            result = run_config(config, impact_density=False).result
-            wall = time.perf_counter() - start
-            if wall < best[0]:
-                best = (wall, dict(result.extras.get("timings_s", {})))
-        out[name] = best
-    return out
+    return {
+        name: fastest_run([*VARIANTS[name], f"simulation.draws={draws}"], repeats)
+        for name in ("bare", "flat", "full")
+    }
 
 
 def _bracket_inputs_seconds(draws: int) -> float:
